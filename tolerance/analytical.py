@@ -1,0 +1,84 @@
+"""The analytical roll response program applied to a batch: trajectories, roll integration,
+outcome table, and the full history of single vehicles."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from tolerance.batch import Batch, flight_conditions, make_batch, roll_vehicles
+from tolerance.outcome import outcome_table
+from tolerance.physics.observe import RollResult
+from tolerance.physics.roll import RollVehicles, integrate_roll
+from tolerance.physics.trajectory import FlightConditions
+from tolerance.specs.vehicle import VehicleConfig
+from tolerance.physics.trim import (
+    critical_roll_rate,
+    damping_ratio,
+    lateral_load_factor,
+    nonrolling_trim_alpha,
+    nonrolling_trim_beta,
+    rolling_trim_alpha,
+    rolling_trim_beta,
+)
+
+
+def run(
+    batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None
+) -> tuple[FlightConditions, RollVehicles, RollResult]:
+    """Run the batch; `flight` may be given when already computed for the batch's trajectory groups."""
+    if flight is None:
+        flight = flight_conditions(batch, 0.5 * batch.config.numerics.roll_step_s)
+    vehicles = roll_vehicles(batch)
+    return flight, vehicles, integrate_roll(flight, vehicles, batch.config.classifier.lock_floor, keep_history)
+
+
+def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFrame:
+    """The outcome table of every vehicle of the batch (no histories kept)."""
+    return outcome_table(batch, run(batch, flight=flight)[2])
+
+
+def history(batch: Batch, index: int = 0) -> pd.DataFrame:
+    """Time history of one vehicle: t, h, V, Mach, q, p, p_cr, lambda, alpha_T, beta_T, g_N.
+    alpha_T, beta_T are in the frame of the c.g. offset (offset along +Y), rad."""
+    one = batch.take(np.array([index]))
+    flight, veh, result = run(one, keep_history=True)
+    steps = np.arange(int(flight.last[0]) // 2 + 1)
+    i = 2 * steps
+    cond = {name: getattr(flight, name)[0, i] for name in ("q_psf", "rho_slug_ft3", "ca", "cna", "cma", "cmq")}
+    v = {name: getattr(veh, name)[0] for name in ("mass_slug", "area_ft2", "length_ft", "inertia_slug_ft2",
+                                                 "roll_inertia_slug_ft2", "offset_ft", "cm0", "cn0", "weight_lb")}  # fmt: skip
+    p = result.p_history[0, steps]
+    pcr = critical_roll_rate(cond["cma"], cond["q_psf"], v["area_ft2"], v["length_ft"], v["inertia_slug_ft2"], v["roll_inertia_slug_ft2"])
+    mu = damping_ratio(cond["rho_slug_ft3"], cond["cna"], cond["cmq"], cond["cma"], v["area_ft2"], v["length_ft"],
+                       v["mass_slug"], v["inertia_slug_ft2"], v["roll_inertia_slug_ft2"])  # fmt: skip
+    a0 = nonrolling_trim_alpha(v["cm0"], cond["cma"])
+    b0 = nonrolling_trim_beta(v["cn0"], cond["ca"], v["offset_ft"], cond["cma"], v["length_ft"])
+    lam = p / pcr
+    return pd.DataFrame(
+        {
+            "t_s": steps * result.step_s,
+            "h_ft": flight.h_ft[0, i],
+            "v_ft_s": flight.v_ft_s[0, i],
+            "mach": flight.mach[0, i],
+            "q_psf": cond["q_psf"],
+            "p_rad_s": p,
+            "p_cr_rad_s": pcr,
+            "lambda": lam,
+            "alpha_t_rad": rolling_trim_alpha(a0, b0, lam, mu),
+            "beta_t_rad": rolling_trim_beta(a0, b0, lam, mu),
+            "g_n": lateral_load_factor(a0, b0, lam, mu, cond["cna"], cond["q_psf"], v["area_ft2"], v["weight_lb"]),
+        }
+    )
+
+
+def evaluator(config: VehicleConfig):
+    """outcomes() for batches that vary only fields off the trajectory (the trajectory computed once)."""
+    flight = flight_conditions(make_batch(config), 0.5 * config.numerics.roll_step_s)
+
+    def evaluate(batch: Batch) -> pd.DataFrame:
+        if batch.trajectory_groups[0].size != 1:
+            return outcomes(batch)
+        return outcomes(batch, flight)
+
+    return evaluate

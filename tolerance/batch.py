@@ -1,0 +1,153 @@
+"""A batch of vehicles: one base config and per-vehicle columns for any of its numeric fields.
+
+This is the edge where specs become arrays. Columns are keyed by the field's dotted path
+(`asymmetry.cn0`, `mass.mass_slug`, `aero.table.0.ca`); trajectories are computed once per
+distinct set of the fields they depend on.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from tolerance.physics.aero import AeroTables
+from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphere
+from tolerance.physics.roll import RollVehicles, rotate_to_offset_frame
+from tolerance.physics.trajectory import Earth, FlightConditions, point_mass_trajectory
+from tolerance.specs.loading import SpecError
+from tolerance.specs.vehicle import VehicleConfig
+from tolerance.units import RAD_PER_DEG
+
+AERO_COEFFICIENTS = {"ca": "ca", "cna": "cna_per_rad", "cma": "cma_per_rad", "cmq": "cmq_per_rad", "clp": "clp_per_rad"}
+# Fields a trajectory depends on (prefixes): vehicles that share all of them share one.
+TRAJECTORY_FIELDS = ("mass.mass_slug", "mass.reference_area_ft2", "entry.velocity_ft_s",
+                     "entry.flight_path_angle_deg", "entry.altitude_ft", "aero.", "atmosphere.", "earth.")  # fmt: skip
+
+
+def numeric_fields(config: VehicleConfig) -> dict[str, float]:
+    """Every numeric leaf of the config by dotted path (booleans and names excluded)."""
+    out: dict[str, float] = {}
+
+    def walk(node, prefix):
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(value, f"{prefix}{key}.")
+        elif isinstance(node, list):
+            for i, value in enumerate(node):
+                walk(value, f"{prefix}{i}.")
+        elif isinstance(node, (int, float)) and not isinstance(node, bool):
+            out[prefix[:-1]] = float(node)
+
+    walk(config.model_dump(), "")
+    return out
+
+
+@dataclass(frozen=True)
+class Batch:
+    """n vehicles: `config` for the model choices, `columns` (n,) for every numeric field."""
+
+    config: VehicleConfig
+    columns: Mapping[str, np.ndarray]
+
+    @property
+    def n(self) -> int:
+        return next(iter(self.columns.values())).size
+
+    def __getitem__(self, path: str) -> np.ndarray:
+        return self.columns[path]
+
+    @cached_property
+    def trajectory_groups(self) -> tuple[np.ndarray, np.ndarray]:
+        """(index of each group's first vehicle, group of each vehicle)."""
+        keys = [p for p, v in self.columns.items() if p.startswith(TRAJECTORY_FIELDS) and np.ptp(v) > 0]
+        if not keys:
+            return np.zeros(1, dtype=np.int64), np.zeros(self.n, dtype=np.int64)
+        table = np.stack([self.columns[k] for k in keys], axis=1)
+        _, first, inverse = np.unique(table, axis=0, return_index=True, return_inverse=True)
+        return first, inverse.reshape(-1)
+
+    def take(self, index: np.ndarray) -> Batch:
+        return Batch(self.config, {k: v[index] for k, v in self.columns.items()})
+
+
+def make_batch(config: VehicleConfig, overrides: Mapping[str, np.ndarray] | None = None, n: int | None = None) -> Batch:
+    """The base config repeated n times, with per-vehicle values for the fields in `overrides`."""
+    base = numeric_fields(config)
+    overrides = {k: np.asarray(v, dtype=float).reshape(-1) for k, v in (overrides or {}).items()}
+    for path, values in overrides.items():
+        if path not in base:
+            raise SpecError(f"`{path}` is not a numeric field of the vehicle config")
+        if path.startswith("aero.table.") and path.endswith(".mach"):
+            raise SpecError(f"`{path}`: Mach nodes are shared by the batch and take no per-vehicle value")
+        if not np.all(np.isfinite(values)):
+            raise SpecError(f"`{path}`: per-vehicle values must be finite")
+    sizes = {v.size for v in overrides.values()} | ({n} if n is not None else set())
+    if len(sizes) > 1:
+        raise SpecError(f"per-vehicle columns disagree in length: {sorted(sizes)}")
+    size = sizes.pop() if sizes else 1
+    columns = {k: overrides.get(k, np.full(size, v)) for k, v in base.items()}
+    return Batch(config, columns)
+
+
+def _aero_tables(batch: Batch, rows: np.ndarray) -> AeroTables:
+    table = batch.config.aero.table
+    mach = np.array([r.mach for r in table])
+    values = {
+        name: np.stack([batch[f"aero.table.{i}.{field}"][rows] for i in range(len(table))], axis=1)
+        for name, field in AERO_COEFFICIENTS.items()
+    }
+    return AeroTables(mach, **values)
+
+
+def atmosphere_of(batch: Batch, rows: np.ndarray):
+    if batch.config.atmosphere.model == "us1976":
+        return StandardAtmosphere()
+    return ExponentialAtmosphere(
+        batch["atmosphere.sea_level_density_slug_ft3"][rows], batch["atmosphere.scale_height_ft"][rows]
+    )
+
+
+def earth_of(batch: Batch) -> Earth:
+    spec = batch.config.earth
+    return Earth(spec.gravity_ft_s2, spec.radius_ft if spec.model == "spherical" else None)
+
+
+def flight_conditions(batch: Batch, step_s: float) -> FlightConditions:
+    """Point-mass trajectories of the batch's distinct groups, sampled every `step_s`."""
+    rows, _ = batch.trajectory_groups
+    numerics = batch.config.numerics
+    return point_mass_trajectory(
+        altitude_ft=batch["entry.altitude_ft"][rows],
+        velocity_ft_s=batch["entry.velocity_ft_s"][rows],
+        flight_path_angle_rad=batch["entry.flight_path_angle_deg"][rows] * RAD_PER_DEG,
+        mass_slug=batch["mass.mass_slug"][rows],
+        area_ft2=batch["mass.reference_area_ft2"][rows],
+        aero=_aero_tables(batch, rows),
+        atmosphere=atmosphere_of(batch, rows),
+        earth=earth_of(batch),
+        step_s=step_s,
+        max_time_s=numerics.max_time_s,
+        end_altitude_ft=numerics.end_altitude_ft,
+    )
+
+
+def roll_vehicles(batch: Batch) -> RollVehicles:
+    offset, cm0, cn0 = rotate_to_offset_frame(
+        batch["asymmetry.cg_offset_y_ft"], batch["asymmetry.cg_offset_z_ft"], batch["asymmetry.cm0"], batch["asymmetry.cn0"]
+    )
+    return RollVehicles(
+        traj=batch.trajectory_groups[1],
+        mass_slug=batch["mass.mass_slug"],
+        area_ft2=batch["mass.reference_area_ft2"],
+        length_ft=batch["mass.reference_length_ft"],
+        inertia_slug_ft2=batch["mass.pitch_inertia_slug_ft2"],
+        roll_inertia_slug_ft2=batch["mass.roll_inertia_slug_ft2"],
+        weight_lb=batch["mass.mass_slug"] * batch.config.earth.gravity_ft_s2,
+        offset_ft=offset,
+        cm0=cm0,
+        cn0=cn0,
+        p0_rad_s=batch["entry.roll_rate_rad_s"],
+    )

@@ -1,0 +1,108 @@
+"""Atmospheres: density, speed of sound and inverse scale height as functions of altitude (ft).
+
+All functions are vectorised over numpy arrays of altitude in ft and return slug/ft^3, ft/s
+and 1/ft.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tolerance.units import FT_PER_M, M_PER_FT, SLUG_FT3_PER_KG_M3
+
+# U.S. Standard Atmosphere 1976, layers to 84.852 km geopotential (86 km geometric).
+_R_AIR = 287.05287  # J/(kg K)
+_G0 = 9.80665  # m/s^2
+_R_EARTH_US76 = 6356766.0  # m, the standard's radius for geopotential altitude
+_GAMMA = 1.4
+_BASE_H = np.array([0.0, 11000.0, 20000.0, 32000.0, 47000.0, 51000.0, 71000.0, 84852.0])
+_LAPSE = np.array([-0.0065, 0.0, 0.001, 0.0028, 0.0, -0.0028, -0.002, 0.0])  # K/m
+
+
+def _layer_bases() -> tuple[np.ndarray, np.ndarray]:
+    temps, pressures = [288.15], [101325.0]
+    for i in range(len(_BASE_H) - 1):
+        t0, p0, lapse, dh = temps[-1], pressures[-1], _LAPSE[i], _BASE_H[i + 1] - _BASE_H[i]
+        t1 = t0 + lapse * dh
+        if lapse == 0.0:
+            p1 = p0 * np.exp(-_G0 * dh / (_R_AIR * t0))
+        else:
+            p1 = p0 * (t1 / t0) ** (-_G0 / (_R_AIR * lapse))
+        temps.append(t1)
+        pressures.append(p1)
+    return np.array(temps), np.array(pressures)
+
+
+_BASE_T, _BASE_P = _layer_bases()
+
+
+def _geopotential_m(h_ft: np.ndarray) -> np.ndarray:
+    z = np.asarray(h_ft, dtype=float) * M_PER_FT
+    return _R_EARTH_US76 * z / (_R_EARTH_US76 + z)
+
+
+def standard_temperature_k(h_ft: np.ndarray) -> np.ndarray:
+    """1976 temperature; held at the 86-km value above the table."""
+    hg = np.clip(_geopotential_m(h_ft), None, _BASE_H[-1])
+    i = np.clip(np.searchsorted(_BASE_H, hg, side="right") - 1, 0, len(_BASE_H) - 1)
+    return _BASE_T[i] + _LAPSE[i] * (hg - _BASE_H[i])
+
+
+def standard_density_slug_ft3(h_ft: np.ndarray) -> np.ndarray:
+    """1976 density; above 86 km an exponential tail with the isothermal scale height of the top."""
+    hg = _geopotential_m(h_ft)
+    hc = np.clip(hg, None, _BASE_H[-1])
+    i = np.clip(np.searchsorted(_BASE_H, hc, side="right") - 1, 0, len(_BASE_H) - 1)
+    t = _BASE_T[i] + _LAPSE[i] * (hc - _BASE_H[i])
+    lapse = _LAPSE[i]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.where(
+            lapse == 0.0,
+            np.exp(-_G0 * (hc - _BASE_H[i]) / (_R_AIR * _BASE_T[i])),
+            (t / _BASE_T[i]) ** (-_G0 / (_R_AIR * np.where(lapse == 0.0, 1.0, lapse))),
+        )
+    rho = _BASE_P[i] * ratio / (_R_AIR * t)
+    top_scale_m = _R_AIR * _BASE_T[-1] / _G0
+    rho = rho * np.exp(-(hg - hc) / top_scale_m)
+    return rho * SLUG_FT3_PER_KG_M3
+
+
+def speed_of_sound_ft_s(h_ft: np.ndarray) -> np.ndarray:
+    return np.sqrt(_GAMMA * _R_AIR * standard_temperature_k(h_ft)) * FT_PER_M
+
+
+@dataclass(frozen=True)
+class ExponentialAtmosphere:
+    """rho = rho_sl exp(-eta h), eta = 1 / scale height; sound speed from the 1976 temperature."""
+
+    sea_level_density_slug_ft3: float
+    scale_height_ft: float
+
+    def density(self, h_ft: np.ndarray) -> np.ndarray:
+        return self.sea_level_density_slug_ft3 * np.exp(-np.asarray(h_ft) / self.scale_height_ft)
+
+    def inverse_scale_height(self, h_ft: np.ndarray) -> np.ndarray:
+        return np.full_like(np.asarray(h_ft, dtype=float), 1.0 / self.scale_height_ft)
+
+    speed_of_sound = staticmethod(speed_of_sound_ft_s)
+
+
+@dataclass(frozen=True)
+class StandardAtmosphere:
+    """U.S. Standard Atmosphere 1976 with an exponential tail above 86 km."""
+
+    def density(self, h_ft: np.ndarray) -> np.ndarray:
+        return standard_density_slug_ft3(h_ft)
+
+    def inverse_scale_height(self, h_ft: np.ndarray, step_ft: float = 10.0) -> np.ndarray:
+        """eta = -d ln(rho)/dh, by central difference."""
+        h = np.asarray(h_ft, dtype=float)
+        up, down = standard_density_slug_ft3(h + step_ft), standard_density_slug_ft3(h - step_ft)
+        return -(np.log(up) - np.log(down)) / (2.0 * step_ft)
+
+    speed_of_sound = staticmethod(speed_of_sound_ft_s)
+
+
+Atmosphere = ExponentialAtmosphere | StandardAtmosphere

@@ -1,0 +1,90 @@
+"""What a run keeps of each roll history: the figures the classifier needs, accumulated step
+by step so that no history has to be stored. Shared by the analytical and the 6-DOF kernels,
+so that both are judged by the same rule."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+# Columns of the observation array (n_vehicles, N_OBS); indices stored as floats, -1: never.
+FIRST_RES, FIRST_LOW, DWELL, MIN_RATIO, SIGN_CHANGE, P_MAX_Q, PCR_MAX_Q, MAX_GN, ABOVE = range(9)
+N_OBS = 9
+
+
+def new_observations(n: int) -> np.ndarray:
+    obs = np.zeros((n, N_OBS))
+    obs[:, FIRST_RES] = obs[:, FIRST_LOW] = -1.0
+    obs[:, MIN_RATIO] = np.inf
+    return obs
+
+
+@njit(cache=True, error_model="numpy")
+def observe_step(obs, v, k, max_q_step, p, p0, pcr, gn, lock_floor):
+    """Fold step k (roll rate p, critical rate pcr, load factor gn) into row v of obs."""
+    ratio = abs(p) / pcr
+    if k <= max_q_step:
+        if obs[v, ABOVE] > 0.0 and ratio <= 1.0 and obs[v, FIRST_RES] < 0.0:
+            obs[v, FIRST_RES] = k
+        obs[v, ABOVE] = 1.0 if ratio > 1.0 else 0.0
+        obs[v, MIN_RATIO] = min(obs[v, MIN_RATIO], ratio)
+        if ratio < lock_floor and obs[v, FIRST_LOW] < 0.0:
+            obs[v, FIRST_LOW] = k
+        if lock_floor <= ratio <= 1.0 / lock_floor:
+            obs[v, DWELL] += 1.0
+        if k == max_q_step:
+            obs[v, P_MAX_Q] = p
+            obs[v, PCR_MAX_Q] = pcr
+    if p * p0 < 0.0:
+        obs[v, SIGN_CHANGE] = 1.0
+    obs[v, MAX_GN] = max(obs[v, MAX_GN], gn)
+
+
+@dataclass(frozen=True)
+class RollResult:
+    """Per-vehicle figures of a run, shape (n,), in the order of the input vehicles.
+
+    first_resonance_s : when |p|/p_cr first fell from above 1 to <= 1, by max q (NaN: never)
+    dwell_s : time by max q with lock_floor <= |p|/p_cr <= 1/lock_floor (near resonance)
+    min_ratio : min |p|/p_cr from t = 0 through max q (early p_cr ~ 0, so this is the closest
+        approach to resonance from first resonance on)
+    sign_change : p changed sign at some step
+    p_max_q_rad_s, p_cr_max_q_rad_s : at max q; max_load_factor_g : over the whole run
+    t_max_q_s : (n,); p_history : (n, n_steps) rad/s or None, every step_s."""
+
+    step_s: float
+    first_resonance_s: np.ndarray
+    dwell_s: np.ndarray
+    min_ratio: np.ndarray
+    sign_change: np.ndarray
+    p_max_q_rad_s: np.ndarray
+    p_cr_max_q_rad_s: np.ndarray
+    max_load_factor_g: np.ndarray
+    t_max_q_s: np.ndarray
+    p_history: np.ndarray | None
+
+    @classmethod
+    def from_observations(cls, obs, step_s, max_q_step, p_history=None) -> RollResult:
+        first = obs[:, FIRST_RES]
+        return cls(
+            step_s=step_s,
+            first_resonance_s=np.where(first >= 0, first * step_s, np.nan),
+            dwell_s=obs[:, DWELL] * step_s,
+            min_ratio=obs[:, MIN_RATIO],
+            sign_change=obs[:, SIGN_CHANGE] > 0,
+            p_max_q_rad_s=obs[:, P_MAX_Q],
+            p_cr_max_q_rad_s=obs[:, PCR_MAX_Q],
+            max_load_factor_g=obs[:, MAX_GN],
+            t_max_q_s=max_q_step * step_s,
+            p_history=p_history,
+        )
+
+    @property
+    def ratio_max_q(self) -> np.ndarray:
+        return np.abs(self.p_max_q_rad_s) / self.p_cr_max_q_rad_s
+
+    @property
+    def reached(self) -> np.ndarray:
+        return np.isfinite(self.first_resonance_s)

@@ -1,0 +1,86 @@
+"""Trim and trim amplification of a rolling vehicle (Eqs. 8-22 of the 1969 paper).
+
+Each function is one equation group. They are compiled with numba so that the roll program's
+kernel calls them per vehicle and step, and they work elementwise on numpy arrays (any
+broadcastable shapes) when called from Python.
+
+Units: ft, slug, s, rad; q_inf in lb/ft^2, rho in slug/ft^3. Angles of the complex total
+angle of attack delta = beta + i alpha (Eq. 1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+equation = njit(cache=True, error_model="numpy")
+
+
+@equation
+def nonrolling_trim_alpha(cm0, cma):
+    """alpha_0 = -C_m0 / C_m_alpha  (Eq. 11), rad."""
+    return -cm0 / cma
+
+
+@equation
+def nonrolling_trim_beta(cn0, ca, dy, cma, d):
+    """beta_0 = (C_n0 d - C_A dY) / (C_m_alpha d)  (Eq. 12, the alpha restored), rad."""
+    return (cn0 * d - ca * dy) / (cma * d)
+
+
+@equation
+def critical_roll_rate(cma, q, area, d, inertia, roll_inertia):
+    """p_cr = [-C_m_alpha q S d / (I - I_x)]^(1/2)  (Eq. 18), rad/s."""
+    return np.sqrt(-cma * q * area * d / (inertia - roll_inertia))
+
+
+@equation
+def damping_ratio(rho, cna, cmq, cma, area, d, mass, inertia, roll_inertia):
+    """mu  (Eq. 17), dimensionless."""
+    lateral = inertia - roll_inertia
+    return (
+        np.sqrt(rho)
+        * (cna * area / (4.0 * mass) - cmq * area * d * d / (8.0 * lateral))
+        / np.sqrt(-cma * area * d / (2.0 * lateral))
+    )
+
+
+@equation
+def amplification_squared(lam, mu):
+    """|R|^2 = [(1 - lambda^2)^2 + (2 mu lambda)^2]^(-1)  (Eq. 19 squared)."""
+    one_minus = 1.0 - lam * lam
+    two_mu_lam = 2.0 * mu * lam
+    return 1.0 / (one_minus * one_minus + two_mu_lam * two_mu_lam)
+
+
+@equation
+def amplification_phase(lam, mu):
+    """Delta phi = atan2(2 lambda mu, 1 - lambda^2), in (0, pi) for lambda > 0  (Eq. 20), rad."""
+    return np.arctan2(2.0 * lam * mu, 1.0 - lam * lam)
+
+
+@equation
+def rolling_trim_alpha(alpha0, beta0, lam, mu):
+    """alpha_T = |R|^2 [alpha_0 (1 - lambda^2) - 2 mu lambda beta_0]  (Eqs. 8-9 via Eq. 15), rad.
+
+    The same as |R| |delta_0| cos(phi_0 + Delta phi), without trigonometry."""
+    return amplification_squared(lam, mu) * (alpha0 * (1.0 - lam * lam) - 2.0 * mu * lam * beta0)
+
+
+@equation
+def rolling_trim_beta(alpha0, beta0, lam, mu):
+    """beta_T = |R|^2 [beta_0 (1 - lambda^2) + 2 mu lambda alpha_0]  (Eqs. 8, 10 via Eq. 15), rad."""
+    return amplification_squared(lam, mu) * (beta0 * (1.0 - lam * lam) + 2.0 * mu * lam * alpha0)
+
+
+@equation
+def roll_acceleration(alpha_t, cna, dy, q, area, roll_inertia):
+    """p_dot = l_x / I_x with l_x = C_N_alpha alpha_T dY q S  (Eq. 21), rad/s^2."""
+    return cna * alpha_t * dy * q * area / roll_inertia
+
+
+@equation
+def lateral_load_factor(alpha0, beta0, lam, mu, cna, q, area, weight):
+    """g_N = C_N_alpha |delta_T| q S / W with |delta_T| = |R| |delta_0|  (Eq. 22), g."""
+    trim = np.sqrt(amplification_squared(lam, mu) * (alpha0 * alpha0 + beta0 * beta0))
+    return cna * trim * q * area / weight

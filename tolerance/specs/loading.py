@@ -1,0 +1,102 @@
+"""YAML loading, `--set dotted.path=value` overrides, and one-paragraph errors that name the field."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+M = TypeVar("M", bound=BaseModel)
+
+
+class SpecError(ValueError):
+    """A user's input is unusable; the message names the field and is shown as is (exit code 2)."""
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise SpecError(f"cannot read config {path}: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise SpecError(f"{path} is not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"{path} must hold a mapping of fields at the top level, not {type(data).__name__}")
+    return data
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """'a.b.c=value' -> ('a.b.c', value), the value read as YAML (numbers, lists, strings)."""
+    path, sep, raw = text.partition("=")
+    if not sep or not path.strip():
+        raise SpecError(f"--set {text!r}: expected dotted.path=value")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        value = raw
+    return path.strip(), value
+
+
+def set_path(data: dict[str, Any], path: str, value: Any) -> None:
+    """Set data[a][b][c] = value for path 'a.b.c'; integer segments index lists."""
+    keys = path.split(".")
+    node: Any = data
+    for i, key in enumerate(keys):
+        last = i == len(keys) - 1
+        if isinstance(node, list):
+            if not key.isdigit() or int(key) >= len(node):
+                raise SpecError(f"--set {path}: {'.'.join(keys[:i]) or 'top'} has no item {key!r}")
+            key = int(key)
+        elif not isinstance(node, dict):
+            raise SpecError(f"--set {path}: {'.'.join(keys[:i])} is a value, not a group of fields")
+        if last:
+            node[key] = value
+        else:
+            if isinstance(node, dict) and key not in node:
+                node[key] = {}
+            node = node[key]
+
+
+def get_path(data: Any, path: str) -> Any:
+    node = data
+    for key in path.split("."):
+        node = node[int(key)] if isinstance(node, list) else node[key]
+    return node
+
+
+def describe_errors(exc: ValidationError) -> str:
+    parts = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        if err["type"] == "extra_forbidden":
+            parts.append(f"`{loc}` is not a known field")
+        elif err["type"] == "missing":
+            parts.append(f"`{loc}` is required but missing")
+        else:
+            msg = err["msg"].removeprefix("Value error, ")
+            shown = err.get("input")
+            got = f" (got {shown!r})" if shown is not None and not isinstance(shown, (dict, list)) else ""
+            parts.append(f"`{loc}`: {msg}{got}")
+    return "; ".join(parts)
+
+
+def build(model: type[M], data: dict[str, Any], source: str) -> M:
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise SpecError(f"invalid {source}: {describe_errors(exc)}.") from None
+
+
+def load(model: type[M], path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> M:
+    """Read a YAML file into `model`, applying `--set` overrides first."""
+    data = read_yaml(path)
+    for text in overrides:
+        set_path(data, *parse_override(text))
+    return build(model, data, f"config {path}")

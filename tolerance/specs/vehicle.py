@@ -1,0 +1,161 @@
+"""The vehicle configuration: mass properties, aerodynamics, entry, atmosphere, earth,
+asymmetries, numerical and classifier settings.
+
+Units are in the field names (ft, slug, s, rad, deg) or, for dimensionless coefficients,
+stated in the field description. Every constraint lives on the fields; nothing downstream
+re-checks them.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from tolerance.units import FT_PER_M
+
+
+
+class Spec(BaseModel):
+    """Base of every spec: unknown fields and NaN/inf are errors."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+Positive = Annotated[float, Field(gt=0)]
+
+
+class MassProperties(Spec):
+    """Mass, inertias and reference geometry (body X is the symmetry axis)."""
+
+    mass_slug: Positive
+    pitch_inertia_slug_ft2: Positive = Field(description="I, pitch inertia about the c.g.")
+    yaw_inertia_slug_ft2: Positive | None = Field(
+        None, description="yaw inertia; default equal to pitch (the paper's assumption; 6-DOF only)"
+    )
+    roll_inertia_slug_ft2: Positive = Field(description="I_x, roll inertia")
+    product_xy_slug_ft2: float = Field(0.0, description="I_xy, principal-axis misalignment (6-DOF only)")
+    product_xz_slug_ft2: float = Field(0.0, description="I_xz, principal-axis misalignment (6-DOF only)")
+    reference_length_ft: Positive = Field(description="d, reference length of the coefficients")
+    reference_area_ft2: Positive = Field(description="S, reference area of the coefficients")
+
+    @model_validator(mode="after")
+    def _roll_below_pitch(self) -> MassProperties:
+        lateral = min(self.pitch_inertia_slug_ft2, self.yaw_inertia_slug_ft2 or self.pitch_inertia_slug_ft2)
+        if self.roll_inertia_slug_ft2 >= lateral:
+            raise ValueError(
+                "roll_inertia_slug_ft2 must be below the pitch and yaw inertia "
+                f"(I_x = {self.roll_inertia_slug_ft2} >= I = {lateral}): p_cr (Eq. 18) needs I > I_x"
+            )
+        return self
+
+
+class AeroRow(Spec):
+    """One row of the aerodynamic table; coefficients are per radian where they are slopes."""
+
+    mach: float = Field(ge=0)
+    ca: float = Field(ge=0, description="C_A, axial force coefficient")
+    cna_per_rad: Positive = Field(description="C_N_alpha, normal-force slope")
+    cma_per_rad: float = Field(lt=0, description="C_m_alpha, pitching-moment slope (< 0: stable)")
+    cmq_per_rad: float = Field(le=0, description="C_mq, pitch damping per (q d / 2V)")
+    clp_per_rad: float = Field(0.0, le=0, description="C_lp, roll damping per (p d / 2V) (6-DOF only)")
+
+
+class Aero(Spec):
+    """Coefficients against Mach number, linearly interpolated, held constant past the ends.
+    A constant-coefficient vehicle is a one-row table."""
+
+    table: list[AeroRow] = Field(min_length=1)
+
+    @field_validator("table")
+    @classmethod
+    def _mach_increasing(cls, rows: list[AeroRow]) -> list[AeroRow]:
+        machs = [r.mach for r in rows]
+        if any(b <= a for a, b in zip(machs, machs[1:])):
+            raise ValueError(f"Mach numbers must be strictly increasing, got {machs}")
+        return rows
+
+
+class Entry(Spec):
+    """Entry-interface state; angular rates are body rates."""
+
+    velocity_ft_s: Positive
+    flight_path_angle_deg: float = Field(gt=-90, lt=0, description="gamma_i, negative descending")
+    altitude_ft: Positive
+    roll_rate_rad_s: float = Field(description="p_i; either sign")
+    pitch_rate_rad_s: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+    alpha_deg: float = Field(0.0, ge=-30, le=30, description="alpha_i (6-DOF only)")
+    beta_deg: float = Field(0.0, ge=-30, le=30, description="beta_i (6-DOF only)")
+
+
+class ExponentialAtmosphere(Spec):
+    """rho = rho_sl exp(-h / H); the speed of sound (for Mach tables) from the 1976 standard."""
+
+    model: Literal["exponential"] = "exponential"
+    sea_level_density_slug_ft3: Positive = 0.0023769
+    scale_height_ft: Positive = 23500.0
+
+
+class StandardAtmosphere1976(Spec):
+    """U.S. Standard Atmosphere 1976 to 86 km, exponential above with the top layer's scale height."""
+
+    model: Literal["us1976"] = "us1976"
+
+
+Atmosphere = Annotated[Union[ExponentialAtmosphere, StandardAtmosphere1976], Field(discriminator="model")]
+
+
+class FlatEarth(Spec):
+    model: Literal["flat"] = "flat"
+    gravity_ft_s2: Positive = 32.174
+
+
+class SphericalEarth(Spec):
+    """Non-rotating sphere, inverse-square gravity g = g0 (R / (R + h))^2."""
+
+    model: Literal["spherical"] = "spherical"
+    gravity_ft_s2: Positive = 32.174
+    radius_ft: Positive = 6371000.0 * FT_PER_M
+
+
+Earth = Annotated[Union[FlatEarth, SphericalEarth], Field(discriminator="model")]
+
+
+class Asymmetry(Spec):
+    """Lateral c.g. offset (body Y, Z) and aerodynamic trim moments at zero incidence."""
+
+    cg_offset_y_ft: float = 0.0
+    cg_offset_z_ft: float = 0.0
+    cm0: float = Field(0.0, description="C_m0, trim pitching-moment coefficient")
+    cn0: float = Field(0.0, description="C_n0, trim yawing-moment coefficient")
+
+
+class Numerics(Spec):
+    roll_step_s: float = Field(0.04, gt=0, le=1.0, description="RK4 step of the analytical roll program")
+    sixdof_step_s: float = Field(0.002, gt=0, le=0.05, description="RK4 step of the 6-DOF")
+    max_time_s: Positive = 120.0
+    end_altitude_ft: float = Field(0.0, ge=0, description="the run stops at this altitude")
+
+
+class Classifier(Spec):
+    """Rule that puts each roll history in one class; see tolerance.physics.classify."""
+
+    lock_floor: float = Field(0.9, gt=0, lt=1, description="locked or ahead while |p|/p_cr >= this")
+    supercritical_ratio: float = Field(1.25, gt=1, description="|p|/p_cr at max q above this: supercritical")
+    breakout_dwell_s: float = Field(2.0, gt=0, description="time near resonance before loss: breakout")
+    rollup_min_rad_s: float = Field(1.0, gt=0, description="|p| gain by max q that counts as a roll-up")
+
+
+class VehicleConfig(Spec):
+    """A whole single-vehicle case, as in configs/reference-1969.yaml."""
+
+    name: str = "vehicle"
+    mass: MassProperties
+    aero: Aero
+    entry: Entry
+    atmosphere: Atmosphere = Field(default_factory=ExponentialAtmosphere)
+    earth: Earth = Field(default_factory=FlatEarth)
+    asymmetry: Asymmetry = Field(default_factory=Asymmetry)
+    numerics: Numerics = Field(default_factory=Numerics)
+    classifier: Classifier = Field(default_factory=Classifier)
