@@ -38,9 +38,9 @@ def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFra
     return outcome_table(batch, run(batch, flight=flight)[2])
 
 
-def history(batch: Batch, index: int = 0) -> pd.DataFrame:
-    """Time history of one vehicle: t, h, V, Mach, q, p, p_cr, lambda, alpha_T, beta_T, g_N.
-    alpha_T, beta_T are in the frame of the c.g. offset (offset along +Y), rad."""
+def simulate(batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:
+    """History and outcome of one vehicle of the batch. The history has t, h, V, Mach, q, p,
+    p_cr, lambda, alpha_T, beta_T, g_N (alpha_T, beta_T in the frame of the c.g. offset, rad)."""
     one = batch.take(np.array([index]))
     flight, veh, result = run(one, keep_history=True)
     steps = np.arange(int(flight.last[0]) // 2 + 1)
@@ -55,7 +55,7 @@ def history(batch: Batch, index: int = 0) -> pd.DataFrame:
     a0 = nonrolling_trim_alpha(v["cm0"], cond["cma"])
     b0 = nonrolling_trim_beta(v["cn0"], cond["ca"], v["offset_ft"], cond["cma"], v["length_ft"])
     lam = p / pcr
-    return pd.DataFrame(
+    history = pd.DataFrame(
         {
             "t_s": steps * result.step_s,
             "h_ft": flight.h_ft[0, i],
@@ -70,6 +70,7 @@ def history(batch: Batch, index: int = 0) -> pd.DataFrame:
             "g_n": lateral_load_factor(a0, b0, lam, mu, cond["cna"], cond["q_psf"], v["area_ft2"], v["weight_lb"]),
         }
     )
+    return history, outcome_table(one, result).iloc[0]
 
 
 def evaluator(config: VehicleConfig):

@@ -13,7 +13,7 @@ import numpy as np
 from tolerance.units import FT_PER_M, M_PER_FT, SLUG_FT3_PER_KG_M3
 
 # U.S. Standard Atmosphere 1976, layers to 84.852 km geopotential (86 km geometric).
-_R_AIR = 287.05287  # J/(kg K)
+_R_AIR = 8314.32 / 28.9644  # J/(kg K): the standard's R* / M0
 _G0 = 9.80665  # m/s^2
 _R_EARTH_US76 = 6356766.0  # m, the standard's radius for geopotential altitude
 _GAMMA = 1.4

@@ -9,37 +9,37 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-# Columns of the observation array (n_vehicles, N_OBS); indices stored as floats, -1: never.
+# Rows of the observation array (N_OBS, n_vehicles), so that a row is contiguous across
+# vehicles (SIMD in the kernels); step indices are stored as floats, -1: never.
 FIRST_RES, FIRST_LOW, DWELL, MIN_RATIO, SIGN_CHANGE, P_MAX_Q, PCR_MAX_Q, MAX_GN, ABOVE = range(9)
 N_OBS = 9
 
 
 def new_observations(n: int) -> np.ndarray:
-    obs = np.zeros((n, N_OBS))
-    obs[:, FIRST_RES] = obs[:, FIRST_LOW] = -1.0
-    obs[:, MIN_RATIO] = np.inf
+    obs = np.zeros((N_OBS, n))
+    obs[FIRST_RES] = obs[FIRST_LOW] = -1.0
+    obs[MIN_RATIO] = np.inf
     return obs
 
 
 @njit(cache=True, error_model="numpy")
 def observe_step(obs, v, k, max_q_step, p, p0, pcr, gn, lock_floor):
-    """Fold step k (roll rate p, critical rate pcr, load factor gn) into row v of obs."""
+    """Fold step k (roll rate p, critical rate pcr, load factor gn) into column v of obs.
+    Per-vehicle choices are selects rather than branches so that a loop over v vectorises."""
     ratio = abs(p) / pcr
-    if k <= max_q_step:
-        if obs[v, ABOVE] > 0.0 and ratio <= 1.0 and obs[v, FIRST_RES] < 0.0:
-            obs[v, FIRST_RES] = k
-        obs[v, ABOVE] = 1.0 if ratio > 1.0 else 0.0
-        obs[v, MIN_RATIO] = min(obs[v, MIN_RATIO], ratio)
-        if ratio < lock_floor and obs[v, FIRST_LOW] < 0.0:
-            obs[v, FIRST_LOW] = k
-        if lock_floor <= ratio <= 1.0 / lock_floor:
-            obs[v, DWELL] += 1.0
+    if k <= max_q_step:  # invariant across a loop over v: the compiler unswitches it
+        crossed = (obs[ABOVE, v] > 0.0) & (ratio <= 1.0) & (obs[FIRST_RES, v] < 0.0)
+        obs[FIRST_RES, v] = k if crossed else obs[FIRST_RES, v]
+        obs[ABOVE, v] = 1.0 if ratio > 1.0 else 0.0
+        obs[MIN_RATIO, v] = min(obs[MIN_RATIO, v], ratio)
+        low = (ratio < lock_floor) & (obs[FIRST_LOW, v] < 0.0)
+        obs[FIRST_LOW, v] = k if low else obs[FIRST_LOW, v]
+        obs[DWELL, v] += 1.0 if (lock_floor <= ratio) & (ratio * lock_floor <= 1.0) else 0.0
         if k == max_q_step:
-            obs[v, P_MAX_Q] = p
-            obs[v, PCR_MAX_Q] = pcr
-    if p * p0 < 0.0:
-        obs[v, SIGN_CHANGE] = 1.0
-    obs[v, MAX_GN] = max(obs[v, MAX_GN], gn)
+            obs[P_MAX_Q, v] = p
+            obs[PCR_MAX_Q, v] = pcr
+    obs[SIGN_CHANGE, v] = 1.0 if p * p0 < 0.0 else obs[SIGN_CHANGE, v]
+    obs[MAX_GN, v] = max(obs[MAX_GN, v], gn)
 
 
 @dataclass(frozen=True)
@@ -67,16 +67,16 @@ class RollResult:
 
     @classmethod
     def from_observations(cls, obs, step_s, max_q_step, p_history=None) -> RollResult:
-        first = obs[:, FIRST_RES]
+        first = obs[FIRST_RES]
         return cls(
             step_s=step_s,
             first_resonance_s=np.where(first >= 0, first * step_s, np.nan),
-            dwell_s=obs[:, DWELL] * step_s,
-            min_ratio=obs[:, MIN_RATIO],
-            sign_change=obs[:, SIGN_CHANGE] > 0,
-            p_max_q_rad_s=obs[:, P_MAX_Q],
-            p_cr_max_q_rad_s=obs[:, PCR_MAX_Q],
-            max_load_factor_g=obs[:, MAX_GN],
+            dwell_s=obs[DWELL] * step_s,
+            min_ratio=obs[MIN_RATIO],
+            sign_change=obs[SIGN_CHANGE] > 0,
+            p_max_q_rad_s=obs[P_MAX_Q],
+            p_cr_max_q_rad_s=obs[PCR_MAX_Q],
+            max_load_factor_g=obs[MAX_GN],
             t_max_q_s=max_q_step * step_s,
             p_history=p_history,
         )

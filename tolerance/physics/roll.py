@@ -63,66 +63,98 @@ def rotate_to_offset_frame(dy, dz, cm0, cn0):
 
 
 @njit(cache=True, error_model="numpy")
-def _rate(p, i, g, v, q, rho, ca, cna, cma, cmq, mass, area, d, inertia, roll_inertia, dy, cm0, cn0):
-    pcr = critical_roll_rate(cma[g, i], q[g, i], area[v], d[v], inertia[v], roll_inertia[v])
-    mu = damping_ratio(rho[g, i], cna[g, i], cmq[g, i], cma[g, i], area[v], d[v], mass[v], inertia[v], roll_inertia[v])
-    a0 = nonrolling_trim_alpha(cm0[v], cma[g, i])
-    b0 = nonrolling_trim_beta(cn0[v], ca[g, i], dy[v], cma[g, i], d[v])
-    alpha_t = rolling_trim_alpha(a0, b0, p / pcr, mu)
-    return roll_acceleration(alpha_t, cna[g, i], dy[v], q[g, i], area[v], roll_inertia[v])
+def _conditions(i, g, same, q, rho, ca, cna, cma, cmq, c, pcr, mu, alpha0, beta0):
+    """p_cr, mu (Eqs. 17-18) and the non-rolling trim (Eqs. 11-12) of a block's vehicles at
+    sample i, into pcr, mu, alpha0, beta0 (m,). `same`: the block shares mass properties, so
+    p_cr and mu are computed once."""
+    mass, area, d, inertia, roll_inertia, _, dy, cm0, cn0, _ = c
+    qi, cmai = q[g, i], cma[g, i]
+    if same:
+        pcr[:] = critical_roll_rate(cmai, qi, area[0], d[0], inertia[0], roll_inertia[0])
+        mu[:] = damping_ratio(rho[g, i], cna[g, i], cmq[g, i], cmai, area[0], d[0], mass[0], inertia[0], roll_inertia[0])
+    else:
+        for j in range(pcr.size):
+            pcr[j] = critical_roll_rate(cmai, qi, area[j], d[j], inertia[j], roll_inertia[j])
+            mu[j] = damping_ratio(rho[g, i], cna[g, i], cmq[g, i], cmai, area[j], d[j], mass[j], inertia[j], roll_inertia[j])
+    for j in range(pcr.size):
+        alpha0[j] = nonrolling_trim_alpha(cm0[j], cmai)
+        beta0[j] = nonrolling_trim_beta(cn0[j], ca[g, i], dy[j], cmai, d[j])
+
+
+@njit(cache=True, error_model="numpy")
+def _rate(p, pcr, mu, alpha0, beta0, cna, dy, q, area, roll_inertia):
+    """p_dot of one vehicle (Eq. 15 in the compact form, Eq. 21)."""
+    alpha_t = rolling_trim_alpha(alpha0, beta0, p / pcr, mu)
+    return roll_acceleration(alpha_t, cna, dy, q, area, roll_inertia)
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
 def _roll_kernel(
     q, rho, ca, cna, cma, cmq, last_step, max_q_step, dt,
-    traj, order, block_lo, block_hi,
-    mass, area, d, inertia, roll_inertia, weight, dy, cm0, cn0, p0,
+    traj, order, block_lo, block_hi, block_same, per_vehicle,
     lock_floor, obs, history,
 ):  # fmt: skip
-    keep = history.shape[0] == p0.size
+    """per_vehicle : (10, n) rows mass, area, d, I, I_x, weight, dY, C_m0, C_n0, p_i.
+    Conditions at the three RK4 samples of a step are kept in rows 0, 1, 2 of `at`."""
+    keep = history.shape[0] == order.size
     for b in prange(block_lo.size):
-        lo, hi = block_lo[b], block_hi[b]
-        m = hi - lo
-        vs = order[lo:hi]
-        p = np.empty(m)
-        for j in range(m):
-            p[j] = p0[vs[j]]
+        vs = order[block_lo[b] : block_hi[b]]
+        m = vs.size
         g = traj[vs[0]]
+        # Contiguous copies of the block's vehicles, so the loops over j vectorise.
+        c = np.empty((per_vehicle.shape[0], m))
+        ob = np.empty((obs.shape[0], m))
+        for j in range(m):
+            c[:, j] = per_vehicle[:, vs[j]]
+            ob[:, j] = obs[:, vs[j]]
+        area, d, roll_inertia, weight, dy, p0 = c[1], c[2], c[4], c[5], c[6], c[9]
+        p = p0.copy()
+        at = np.empty((3, 4, m))  # sample, (p_cr, mu, alpha_0, beta_0), vehicle
+        _conditions(0, g, block_same[b], q, rho, ca, cna, cma, cmq, c, at[0, 0], at[0, 1], at[0, 2], at[0, 3])
         for k in range(last_step[g] + 1):
             i = 2 * k
+            pcr, mu, al, be = at[0]
             for j in range(m):
-                v = vs[j]
-                pcr = critical_roll_rate(cma[g, i], q[g, i], area[v], d[v], inertia[v], roll_inertia[v])
-                mu = damping_ratio(rho[g, i], cna[g, i], cmq[g, i], cma[g, i], area[v], d[v], mass[v], inertia[v], roll_inertia[v])
-                lam = p[j] / pcr
-                a0 = nonrolling_trim_alpha(cm0[v], cma[g, i])
-                b0 = nonrolling_trim_beta(cn0[v], ca[g, i], dy[v], cma[g, i], d[v])
-                gn = lateral_load_factor(a0, b0, lam, mu, cna[g, i], q[g, i], area[v], weight[v])
-                observe_step(obs, v, k, max_q_step[g], p[j], p0[v], pcr, gn, lock_floor)
-                if keep:
-                    history[v, k] = p[j]
+                gn = lateral_load_factor(al[j], be[j], p[j] / pcr[j], mu[j], cna[g, i], q[g, i], area[j], weight[j])
+                observe_step(ob, j, k, max_q_step[g], p[j], p0[j], pcr[j], gn, lock_floor)
+            if keep:
+                for j in range(m):
+                    history[vs[j], k] = p[j]
             if k == last_step[g]:
                 break
+            for h in (1, 2):
+                _conditions(i + h, g, block_same[b], q, rho, ca, cna, cma, cmq, c, at[h, 0], at[h, 1], at[h, 2], at[h, 3])
+            n0, n1, n2 = cna[g, i], cna[g, i + 1], cna[g, i + 2]
+            q0, q1, q2 = q[g, i], q[g, i + 1], q[g, i + 2]
+            s0, s1, s2 = at[0], at[1], at[2]
             for j in range(m):
-                v = vs[j]
-                args = (g, v, q, rho, ca, cna, cma, cmq, mass, area, d, inertia, roll_inertia, dy, cm0, cn0)
                 x = p[j]
-                k1 = _rate(x, i, *args)
-                k2 = _rate(x + 0.5 * dt * k1, i + 1, *args)
-                k3 = _rate(x + 0.5 * dt * k2, i + 1, *args)
-                k4 = _rate(x + dt * k3, i + 2, *args)
+                k1 = _rate(x, s0[0, j], s0[1, j], s0[2, j], s0[3, j], n0, dy[j], q0, area[j], roll_inertia[j])
+                x1 = x + 0.5 * dt * k1
+                k2 = _rate(x1, s1[0, j], s1[1, j], s1[2, j], s1[3, j], n1, dy[j], q1, area[j], roll_inertia[j])
+                x2 = x + 0.5 * dt * k2
+                k3 = _rate(x2, s1[0, j], s1[1, j], s1[2, j], s1[3, j], n1, dy[j], q1, area[j], roll_inertia[j])
+                x3 = x + dt * k3
+                k4 = _rate(x3, s2[0, j], s2[1, j], s2[2, j], s2[3, j], n2, dy[j], q2, area[j], roll_inertia[j])
                 p[j] = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            at[0] = at[2]
+        for j in range(m):
+            obs[:, vs[j]] = ob[:, j]
 
 
-def _blocks(traj: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vehicles ordered by trajectory, cut into blocks of at most BLOCK that share one."""
-    order = np.argsort(traj, kind="stable")
+def _blocks(traj: np.ndarray, per_vehicle: np.ndarray):
+    """Vehicles ordered by trajectory, then by mass properties (rows 0-5 of per_vehicle), cut
+    into blocks of at most BLOCK that share one trajectory; `same` marks blocks whose vehicles
+    also share their mass properties."""
+    order = np.lexsort((*per_vehicle[5::-1], traj))
     bounds = np.flatnonzero(np.diff(traj[order])) + 1
     starts = np.concatenate([[0], bounds])
     stops = np.concatenate([bounds, [traj.size]])
-    lo = [np.arange(a, b, BLOCK) for a, b in zip(starts, stops)]
-    hi = [np.minimum(x + BLOCK, b) for x, b in zip(lo, stops)]
-    return order, np.concatenate(lo), np.concatenate(hi)
+    lo = np.concatenate([np.arange(a, b, BLOCK) for a, b in zip(starts, stops)])
+    hi = np.concatenate([np.minimum(np.arange(a, b, BLOCK) + BLOCK, b) for a, b in zip(starts, stops)])
+    props = per_vehicle[:6, order]
+    same = np.array([np.all(props[:, a:b] == props[:, a : a + 1]) for a, b in zip(lo, hi)])
+    return order, lo, hi, same
 
 
 def integrate_roll(
@@ -137,13 +169,13 @@ def integrate_roll(
     traj = np.ascontiguousarray(vehicles.traj, dtype=np.int64)
     n = traj.size
     history = np.zeros((n, int(last_step.max()) + 1) if keep_history else (0, 0))
-    order, lo, hi = _blocks(traj)
     fields = ("mass_slug", "area_ft2", "length_ft", "inertia_slug_ft2", "roll_inertia_slug_ft2",
               "weight_lb", "offset_ft", "cm0", "cn0", "p0_rad_s")  # fmt: skip
-    per_vehicle = [np.ascontiguousarray(getattr(vehicles, f), dtype=float) for f in fields]
+    per_vehicle = np.stack([np.broadcast_to(np.asarray(getattr(vehicles, f), dtype=float), (n,)) for f in fields])
+    order, lo, hi, same = _blocks(traj, per_vehicle)
     obs = new_observations(n)
     _roll_kernel(
         flight.q_psf, flight.rho_slug_ft3, flight.ca, flight.cna, flight.cma, flight.cmq,
-        last_step, max_q_step, dt, traj, order, lo, hi, *per_vehicle, lock_floor, obs, history,
+        last_step, max_q_step, dt, traj, order, lo, hi, same, per_vehicle, lock_floor, obs, history,
     )  # fmt: skip
     return RollResult.from_observations(obs, dt, max_q_step[traj], history if keep_history else None)

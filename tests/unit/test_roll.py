@@ -1,0 +1,121 @@
+"""The analytical roll program: symmetries, frame rotation, batch invariance, and RK4 against
+an independent adaptive integration of the same equation."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+from scipy.interpolate import CubicSpline
+
+from tolerance import analytical
+from tolerance.batch import make_batch, roll_vehicles
+from tolerance.physics import trim
+from tolerance.physics.roll import integrate_roll, rotate_to_offset_frame
+
+
+@pytest.fixture(scope="module")
+def flight(reference):
+    return analytical.run(make_batch(reference))[0]
+
+
+def p_history(config, flight, columns):
+    batch = make_batch(config, columns)
+    return integrate_roll(flight, roll_vehicles(batch), config.classifier.lock_floor, keep_history=True)
+
+
+def test_no_offset_no_roll_torque(reference, flight):
+    result = p_history(reference, flight, {"asymmetry.cg_offset_y_ft": [0.0], "asymmetry.cn0": [0.0004]})
+    assert np.all(result.p_history == 12.56)
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.floats(-8e-4, 8e-4), st.floats(-8e-4, 8e-4), st.floats(2.0, 40.0))
+def test_mirror_image_spins_the_other_way(reference, flight, cm0, cn0, p0):
+    """(p_i, C_m0) -> (-p_i, -C_m0) gives p(t) -> -p(t): the in-plane drive raises |p| either way."""
+    r = p_history(reference, flight, {"asymmetry.cm0": [cm0, -cm0], "asymmetry.cn0": [cn0, cn0],
+                                      "entry.roll_rate_rad_s": [p0, -p0]})  # fmt: skip
+    assert np.array_equal(r.p_history[0], -r.p_history[1])
+
+
+@settings(max_examples=10, deadline=None)
+@given(st.floats(-np.pi, np.pi), st.floats(-8e-4, 8e-4), st.floats(-8e-4, 8e-4))
+def test_offset_in_any_direction_is_a_rotation(reference, flight, angle, cm0, cn0):
+    """An offset at `angle` from +Y toward +Z with the trim moments turned with it rolls
+    exactly as the offset along +Y (the paper: 'a simple rotation of the axes')."""
+    c, s = np.cos(angle), np.sin(angle)
+    r = p_history(reference, flight, {
+        "asymmetry.cg_offset_y_ft": [0.0025, 0.0025 * c], "asymmetry.cg_offset_z_ft": [0.0, 0.0025 * s],
+        "asymmetry.cm0": [cm0, c * cm0 - s * cn0], "asymmetry.cn0": [cn0, s * cm0 + c * cn0]})  # fmt: skip
+    assert np.allclose(r.p_history[0], r.p_history[1], rtol=1e-9, atol=1e-9)
+
+
+def test_rotation_round_trip():
+    offset, cm0, cn0 = rotate_to_offset_frame(0.0, 0.003, 1e-4, 2e-4)  # offset along +Z
+    assert offset == pytest.approx(0.003)
+    assert (cm0, cn0) == pytest.approx((2e-4, -1e-4))
+
+
+def test_results_do_not_depend_on_the_rest_of_the_batch(reference, flight):
+    rng = np.random.default_rng(7)
+    n = 1500
+    cols = {"asymmetry.cn0": rng.normal(0, 3e-4, n), "asymmetry.cm0": rng.normal(0, 3e-4, n),
+            "entry.roll_rate_rad_s": rng.uniform(5, 20, n)}  # fmt: skip
+    whole = analytical.outcomes(make_batch(reference, cols), flight)
+    perm = rng.permutation(n)[:700]
+    part = analytical.outcomes(make_batch(reference, {k: v[perm] for k, v in cols.items()}), flight)
+    assert whole.iloc[perm].reset_index(drop=True).equals(part)
+
+
+def test_vehicles_with_their_own_mass_properties(reference, flight):
+    """Blocks of unequal inertia take the per-vehicle path; each equals its run alone."""
+    inertia = np.array([2.705263, 2.9, 2.5, 2.705263])
+    mixed = p_history(reference, flight, {"mass.pitch_inertia_slug_ft2": inertia, "asymmetry.cn0": np.full(4, 3e-4)})
+    for i, value in enumerate(inertia):
+        alone = p_history(reference, flight, {"mass.pitch_inertia_slug_ft2": [value], "asymmetry.cn0": [3e-4]})
+        assert np.array_equal(mixed.p_history[i], alone.p_history[0])
+
+
+def test_trajectory_computed_once_per_distinct_vehicle(reference):
+    same = make_batch(reference, {"asymmetry.cn0": np.linspace(0, 1e-3, 50)})
+    assert same.trajectory_groups[0].size == 1
+    two = make_batch(reference, {"mass.mass_slug": np.repeat([2.7, 3.0], 25)})
+    assert two.trajectory_groups[0].size == 2
+
+
+def test_rk4_agrees_with_adaptive_integration(reference, flight):
+    """The kernel's RK4 on the half-step grid against scipy's DOP853 on splines of the same
+    flight conditions, away from the sensitive band (C_n0 = 0.0006)."""
+    cn0 = 6e-4
+    result = p_history(reference, flight, {"asymmetry.cn0": [cn0]})
+    m = reference.mass
+    row = reference.aero.table[0]
+    t = flight.t_s[: flight.last[0] + 1]
+    q = CubicSpline(t, flight.q_psf[0, : t.size])
+    rho = CubicSpline(t, flight.rho_slug_ft3[0, : t.size])
+    args = (m.reference_area_ft2, m.reference_length_ft, m.pitch_inertia_slug_ft2, m.roll_inertia_slug_ft2)
+
+    def rate(time, p):
+        pcr = trim.critical_roll_rate(row.cma_per_rad, q(time), *args)
+        mu = trim.damping_ratio(rho(time), row.cna_per_rad, row.cmq_per_rad, row.cma_per_rad, m.reference_area_ft2,
+                                m.reference_length_ft, m.mass_slug, m.pitch_inertia_slug_ft2, m.roll_inertia_slug_ft2)  # fmt: skip
+        a0 = trim.nonrolling_trim_alpha(0.0, row.cma_per_rad)
+        b0 = trim.nonrolling_trim_beta(cn0, row.ca, 0.0025, row.cma_per_rad, m.reference_length_ft)
+        alpha_t = trim.rolling_trim_alpha(a0, b0, p / pcr, mu)
+        return trim.roll_acceleration(alpha_t, row.cna_per_rad, 0.0025, q(time), m.reference_area_ft2, m.roll_inertia_slug_ft2)
+
+    t_eval = np.arange(result.p_history.shape[1]) * result.step_s
+    ref = solve_ivp(rate, (0, t_eval[-1]), [12.56], method="DOP853", rtol=1e-10, atol=1e-10, t_eval=t_eval)
+    assert np.allclose(result.p_history[0], ref.y[0], rtol=2e-4, atol=1e-3)
+
+
+def test_rk4_fourth_order_convergence(reference):
+    """Halving the step cuts the change of p at max q by about 2^4 (RK4), and at the default
+    step the change is far below anything the classifier could see."""
+    values = []
+    for step in (0.2, 0.1, 0.05, 0.025):
+        cfg = reference.model_copy(update={"numerics": reference.numerics.model_copy(update={"roll_step_s": step})})
+        values.append(analytical.outcomes(make_batch(cfg, {"asymmetry.cn0": [6e-4]}))["p_max_q_rad_s"].iloc[0])
+    changes = np.abs(np.diff(values))
+    assert np.all((changes[:-1] / changes[1:] > 8.0) & (changes[:-1] / changes[1:] < 32.0))
+    assert changes[1] / abs(values[-1]) < 1e-6  # 0.1 s (the default) against 0.05 s

@@ -1,0 +1,52 @@
+"""Benchmarks of batched runs: vehicles per second on this machine (not a test)."""
+
+from __future__ import annotations
+
+import time
+
+import numba
+import numpy as np
+
+from tolerance import analytical
+from tolerance.batch import flight_conditions, make_batch
+from tolerance.specs.vehicle import VehicleConfig
+
+
+def _random_asymmetries(n: int, seed: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return {"asymmetry.cn0": rng.normal(0.0, 3e-4, n), "asymmetry.cm0": rng.normal(0.0, 3e-4, n)}
+
+
+def bench_analytical(config: VehicleConfig, sizes: list[int], repeats: int = 3, seed: int = 1) -> dict:
+    """Time the analytical program on batches that share one trajectory (random trim moments).
+
+    Per size: the best of `repeats` of the roll integration alone, and of the whole run with
+    its one shared trajectory; compilation is excluded by a warm-up run."""
+    step = 0.5 * config.numerics.roll_step_s
+    rows = []
+    for n in sizes:
+        batch = make_batch(config, _random_asymmetries(n, seed))
+        analytical.run(batch)  # warm-up: compile, caches
+        traj_s, roll_s = np.inf, np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            flight = flight_conditions(batch, step)
+            t1 = time.perf_counter()
+            analytical.run(batch, flight=flight)
+            t2 = time.perf_counter()
+            traj_s, roll_s = min(traj_s, t1 - t0), min(roll_s, t2 - t1)
+        rows.append(
+            {
+                "vehicles": n,
+                "trajectory_s": traj_s,
+                "roll_s": roll_s,
+                "vehicles_per_s": n / (traj_s + roll_s),
+                "roll_vehicles_per_s": n / roll_s,
+            }
+        )
+    return {
+        "roll_step_s": config.numerics.roll_step_s,
+        "threads": numba.get_num_threads(),
+        "analytical": rows,
+        "analytical_vehicles_per_s": rows[-1]["vehicles_per_s"],
+    }

@@ -1,0 +1,188 @@
+"""The `tolerance` command line. Each command parses, calls the library, and prints; a user
+error (SpecError) is one paragraph on stderr and exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tolerance import __version__
+from tolerance.specs.loading import SpecError, load
+from tolerance.specs.vehicle import VehicleConfig
+
+EXIT_USAGE = 2
+
+
+def _jsonable(value):
+    if isinstance(value, (np.generic,)):
+        return value.item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return str(value)
+
+
+def emit(args: argparse.Namespace, payload: dict, lines: list[str]) -> None:
+    """One JSON object with --json, else the human lines."""
+    if args.json:
+        print(json.dumps(payload, default=_jsonable, allow_nan=False))
+    else:
+        print("\n".join(lines))
+
+
+def _finite(d: dict) -> dict:
+    return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in d.items()}
+
+
+def write_table(frame, path: Path) -> None:
+    """Write parquet or CSV by suffix, atomically (a temporary file renamed into place)."""
+    suffix = path.suffix.lower()
+    if suffix not in (".parquet", ".csv"):
+        raise SpecError(f"--out {path}: the file must end in .parquet or .csv")
+    if not path.parent.exists():
+        raise SpecError(f"--out {path}: folder {path.parent} does not exist")
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False)
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _config(args) -> VehicleConfig:
+    return load(VehicleConfig, args.config, args.set or [])
+
+
+def cmd_validate(args) -> int:
+    config = _config(args)
+    emit(args, {"valid": True, "config": str(args.config), "name": config.name}, [f"{args.config}: valid ({config.name})"])
+    return 0
+
+
+def cmd_simulate(args) -> int:
+    from tolerance.batch import make_batch
+    from tolerance.models import get_model
+
+    config = _config(args)
+    history, outcome = get_model(args.model).simulate(make_batch(config))
+    if args.out:
+        write_table(history, Path(args.out))
+    payload = _finite({"model": args.model, **{k: outcome[k] for k in outcome.index}})
+    payload["roll_class"] = str(outcome["roll_class"])
+    payload["history_file"] = args.out
+    emit(
+        args,
+        payload,
+        [
+            f"{config.name} ({args.model}): {payload['roll_class']}",
+            f"  max q at t = {payload['t_max_q_s']:.2f} s, p_cr there {payload['p_cr_max_q_rad_s']:.2f} rad/s",
+            f"  roll-rate change by max q {payload['delta_p_max_q_rad_s']:+.2f} rad/s "
+            f"(|p|/p_cr = {payload['ratio_max_q']:.3f})",
+            f"  max lateral load factor {payload['max_load_factor_g']:.2f} g",
+        ]
+        + ([f"  history written to {args.out}"] if args.out else []),
+    )
+    return 0
+
+
+def cmd_critical(args) -> int:
+    from tolerance.critical import critical_asymmetry
+    from tolerance.models import get_model
+
+    config = _config(args)
+    found = critical_asymmetry(config, args.plane, get_model(args.model).evaluator(config))
+    payload = {
+        "model": args.model,
+        "plane": found.plane,
+        "coefficient": found.coefficient,
+        "simulated": found.simulated,
+        "criterion": found.criterion,
+        "criterion_over_simulated": found.criterion / found.simulated,
+        "bracket": list(found.bracket),
+        "roll_class": found.roll_class,
+        "runs": found.runs,
+        "frame": "c.g. offset along +Y",
+    }
+    emit(
+        args,
+        payload,
+        [
+            f"critical {found.plane}-plane {found.coefficient} ({args.model}): {found.simulated:.6e}"
+            f" (class at the boundary: {found.roll_class}, {found.runs} runs)",
+            f"closed-form criterion (coefficients at max q): {found.criterion:.6e}"
+            f" ({100 * (found.criterion / found.simulated - 1):+.1f} %)",
+        ],
+    )
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from tolerance.bench import bench_analytical
+
+    config = _config(args)
+    sizes = [int(s) for s in args.sizes.split(",")]
+    result = bench_analytical(config, sizes)
+    lines = [f"analytical roll program, step {result['roll_step_s']} s, {result['threads']} threads"]
+    for row in result["analytical"]:
+        lines.append(
+            f"  {row['vehicles']:>8} vehicles: trajectory {row['trajectory_s']:.3f} s, roll {row['roll_s']:.3f} s,"
+            f" {row['vehicles_per_s']:,.0f} vehicles/s ({row['roll_vehicles_per_s']:,.0f}/s without the trajectory)"
+        )
+    emit(args, result, lines)
+    return 0
+
+
+def _common(p: argparse.ArgumentParser, config: bool = True) -> None:
+    if config:
+        p.add_argument("config", type=Path, help="vehicle config (YAML)")
+    p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field (repeatable)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="tolerance",
+        description="Manufacturing tolerances that keep a spinning re-entry vehicle out of persistent roll resonance.",
+    )
+    parser.add_argument("--version", action="version", version=f"tolerance {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    models = ["analytical", "sixdof"]
+
+    p = sub.add_parser("validate", help="check a vehicle config (exit 0 or 2)")
+    _common(p)
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("simulate", help="one vehicle: its roll history and outcome")
+    _common(p)
+    p.add_argument("--out", help="write the history to FILE (.parquet or .csv)")
+    p.add_argument("--model", choices=models, default="analytical")
+    p.set_defaults(func=cmd_simulate)
+
+    p = sub.add_parser("critical", help="critical asymmetry by bisection on the roll class, beside Eq. 31/36")
+    _common(p)
+    p.add_argument("--plane", choices=["in", "out"], required=True)
+    p.add_argument("--model", choices=models, default="analytical")
+    p.set_defaults(func=cmd_critical)
+
+    p = sub.add_parser("bench", help="vehicles per second of batched analytical runs")
+    p.add_argument("config", type=Path, nargs="?", default=Path("configs/reference-1969.yaml"))
+    _common(p, config=False)
+    p.add_argument("--sizes", default="1,1000,100000", help="comma-separated batch sizes")
+    p.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SpecError as exc:
+        print(f"tolerance {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

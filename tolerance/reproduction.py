@@ -1,0 +1,78 @@
+"""The paper's numbers beside ours, for the README table and the acceptance tests."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tolerance import analytical
+from tolerance.batch import make_batch
+from tolerance.critical import Critical, critical_asymmetry
+from tolerance.physics.criteria import modified_trim_angle
+from tolerance.specs.vehicle import VehicleConfig
+
+
+@dataclass(frozen=True)
+class Row:
+    quantity: str
+    paper: float | None
+    ours: float
+    unit: str
+    note: str = ""
+
+
+def with_step(config: VehicleConfig, step_s: float) -> VehicleConfig:
+    return config.model_copy(update={"numerics": config.numerics.model_copy(update={"roll_step_s": step_s})})
+
+
+def with_roll_rate(config: VehicleConfig, p0: float) -> VehicleConfig:
+    return config.model_copy(update={"entry": config.entry.model_copy(update={"roll_rate_rad_s": p0})})
+
+
+def criticals(config: VehicleConfig, model: str = "analytical") -> tuple[Critical, Critical]:
+    from tolerance.models import get_model
+
+    evaluate = get_model(model).evaluator(config)
+    return critical_asymmetry(config, "in", evaluate), critical_asymmetry(config, "out", evaluate)
+
+
+def analytical_rows(config: VehicleConfig) -> list[Row]:
+    """config: the reference vehicle (its asymmetry is replaced by each case's)."""
+    inside, outside = criticals(config)
+    at_critical = analytical.outcomes(make_batch(config, {"asymmetry.cn0": [inside.simulated], "asymmetry.cm0": [0.0]}))
+    halved = criticals(with_step(config, config.numerics.roll_step_s / 2))
+    cma = config.aero.table[0].cma_per_rad
+    rows = [
+        Row("time of max q", 35.0, float(at_critical["t_max_q_s"].iloc[0]), "s"),
+        Row("p_cr at max q", 41.0, float(at_critical["p_cr_max_q_rad_s"].iloc[0]), "rad/s"),
+        Row("roll-rate change by max q at the critical C_n0", 33.0, float(at_critical["delta_p_max_q_rad_s"].iloc[0]), "rad/s"),
+        Row("critical in-plane C_n0 (C_m0 = 0)", 0.000260, inside.simulated, "-"),
+        Row("critical out-of-plane C_m0 (C_n0 = 0)", -0.000520, outside.simulated, "-", "the paper quotes the magnitude"),
+        Row("ratio of critical out-of-plane to in-plane magnitudes", 2.0, abs(outside.simulated) / inside.simulated, "-"),
+        Row("critical in-plane trim angle delta'_0 (Eq. 23)", 0.715, float(np.degrees(modified_trim_angle(0.0, inside.simulated, cma))), "deg"),
+        Row("Eq. 31 criterion, C_n0 (coefficients at max q)", None, inside.criterion, "-",
+            f"{100 * (inside.criterion / inside.simulated - 1):+.1f} % from the program's"),
+        Row("Eq. 36/37 criterion, C_m0", None, outside.criterion, "-",
+            f"{100 * (outside.criterion / outside.simulated - 1):+.1f} % from the program's"),
+        Row("in-plane C_n0, step halved", None, halved[0].simulated, "-",
+            f"{100 * (halved[0].simulated / inside.simulated - 1):+.4f} %"),
+        Row("out-of-plane C_m0, step halved", None, halved[1].simulated, "-",
+            f"{100 * (halved[1].simulated / outside.simulated - 1):+.4f} %"),
+    ]  # fmt: skip
+    for p0 in (5.0, 20.0, 30.0, 35.0):
+        c = critical_asymmetry(with_roll_rate(config, p0), "in", analytical.evaluator(with_roll_rate(config, p0)))
+        rows.append(Row(f"critical in-plane C_n0 at p_i = {p0:g} rad/s", 0.000260, c.simulated, "-",
+                        "paper: unchanged for p_i below 41"))  # fmt: skip
+    return rows
+
+
+def markdown(rows: list[Row]) -> str:
+    def fmt(x):
+        if x is None:
+            return "–"
+        return f"{x:.4g}" if abs(x) >= 0.01 else f"{x:.4e}"
+
+    lines = ["| quantity | paper | ours | unit | note |", "|---|---|---|---|---|"]
+    lines += [f"| {r.quantity} | {fmt(r.paper)} | {fmt(r.ours)} | {r.unit} | {r.note} |" for r in rows]
+    return "\n".join(lines)
