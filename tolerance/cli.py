@@ -135,6 +135,55 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_run(args) -> int:
+    from tolerance.campaign.runner import run_campaign
+    from tolerance.specs.campaign import load_campaign
+
+    overrides = list(args.set or [])
+    overrides += [f"samples={args.samples}"] if args.samples is not None else []
+    overrides += [f"seed={args.seed}"] if args.seed is not None else []
+    campaign, vehicle = load_campaign(args.config, overrides)
+    out = Path(args.out) if args.out else Path("runs") / campaign.name
+    manifest = run_campaign(campaign, vehicle, out, jobs=args.jobs, resume=args.resume, backend=args.backend,
+                            scheduler=args.scheduler)  # fmt: skip
+    lock, t = manifest["lockin"], manifest["timings_s"]
+    agreement = manifest["sixdof_agreement"]
+    emit(
+        args,
+        {"run_dir": str(out), **manifest},
+        [
+            f"{campaign.name}: {int(lock['n']):,} vehicles -> {out}",
+            f"  P(persistent lock-in) = {lock['p_lockin']:.3g}  ({int(lock['n_lockin'])} vehicles;"
+            f" {100 * campaign.gate.confidence:g}% bounds {lock['ci_low']:.3g} .. {lock['ci_high']:.3g})",
+            f"  6-DOF agreement: {'not run' if agreement is None else f'{100 * agreement:.1f}%'}",
+            f"  {t['total_s']:.1f} s (sampling {t['sampling_s']:.1f}, physics {t['physics_s']:.1f},"
+            f" writing {t['writing_s']:.1f}, 6-DOF {t['sixdof_s']:.1f} s)",
+        ],
+    )
+    return 0
+
+
+def cmd_gate(args) -> int:
+    from tolerance.gate import evaluate, junit_xml
+
+    verdict = evaluate(args.run_dir, args.max_probability, args.confidence, args.max_disagreement)
+    if args.junit:
+        junit_xml(verdict, Path(args.junit))
+    for warning in verdict.warnings:
+        print(warning, file=sys.stderr)
+    emit(args, {"passed": verdict.passed, "line": verdict.line, **{k: getattr(verdict, k) for k in
+         ("campaign", "n", "n_lockin", "upper", "threshold", "confidence", "sixdof_agreement")}}, [verdict.line])  # fmt: skip
+    return 0 if verdict.passed else 1
+
+
+def cmd_schema(args) -> int:
+    from tolerance.specs.campaign import CampaignSpec
+
+    schemas = {"campaign": CampaignSpec.model_json_schema(), "vehicle": VehicleConfig.model_json_schema()}
+    print(json.dumps(schemas if args.which == "both" else schemas[args.which], indent=None if args.json else 2))
+    return 0
+
+
 def _common(p: argparse.ArgumentParser, config: bool = True) -> None:
     if config:
         p.add_argument("config", type=Path, help="vehicle config (YAML)")
@@ -166,6 +215,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--plane", choices=["in", "out"], required=True)
     p.add_argument("--model", choices=models, default="analytical")
     p.set_defaults(func=cmd_critical)
+
+    p = sub.add_parser("run", help="a Monte Carlo tolerance campaign: samples, lock-in tables, 6-DOF check")
+    p.add_argument("config", type=Path, help="campaign file (YAML)")
+    _common(p, config=False)
+    p.add_argument("--out", help="run directory (default runs/<campaign name>)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes (results do not depend on it)")
+    p.add_argument("--samples", type=int, help="override the campaign's samples")
+    p.add_argument("--seed", type=int, help="override the campaign's seed")
+    p.add_argument("--resume", action="store_true", help="finish an interrupted run in --out")
+    p.add_argument("--backend", choices=["loky", "dask"], default="loky")
+    p.add_argument("--scheduler", help="dask scheduler address, with --backend dask")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("gate", help="CI gate: exit 0 when the lock-in probability bound is below the threshold, 1 if not")
+    p.add_argument("run_dir", type=Path)
+    _common(p, config=False)
+    p.add_argument("--max-probability", type=float, help="threshold (default: the campaign's gate)")
+    p.add_argument("--confidence", type=float, help="confidence of the upper bound (default: the campaign's)")
+    p.add_argument("--max-disagreement", type=float, default=0.1, help="warn above this 6-DOF disagreement share")
+    p.add_argument("--junit", help="write a JUnit XML report to FILE")
+    p.set_defaults(func=cmd_gate)
+
+    p = sub.add_parser("schema", help="JSON Schema of the campaign and vehicle files (for editors)")
+    p.add_argument("which", nargs="?", choices=["campaign", "vehicle", "both"], default="both")
+    _common(p, config=False)
+    p.set_defaults(func=cmd_schema)
 
     p = sub.add_parser("bench", help="vehicles per second of batched analytical runs")
     p.add_argument("config", type=Path, nargs="?", default=Path("configs/reference-1969.yaml"))

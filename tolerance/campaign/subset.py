@@ -1,0 +1,43 @@
+"""The 6-DOF check of a campaign: which samples, and the side-by-side comparison."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from tolerance.specs.campaign import SixDof
+
+COMPARED = ("roll_class", "delta_p_max_q_rad_s", "max_load_factor_g", "lockin_margin")
+# Spawn key of the subset's generator, apart from every sampling block's (block indices >= 0).
+SUBSET_KEY = (2**32 - 1,)
+
+
+def select_subset(margin: np.ndarray, spec: SixDof, seed: int) -> np.ndarray:
+    """Sorted row indices of the 6-DOF subset.
+
+    random: `spec.samples` rows uniformly without replacement. stratified: a `random_fraction`
+    share at random, the rest the rows whose lock-in margin is nearest 1 (the held / not-held
+    boundary, where the two models are most likely to differ), ties by row order."""
+    n = margin.size
+    size = min(spec.samples, n)
+    rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=SUBSET_KEY)))
+    n_random = size if spec.select == "random" else int(round(size * spec.random_fraction))
+    chosen = rng.choice(n, size=n_random, replace=False) if n_random else np.array([], dtype=np.int64)
+    if size > n_random:
+        distance = np.abs(np.asarray(margin, dtype=float) - 1.0)
+        distance[chosen] = np.inf
+        nearest = np.argsort(distance, kind="stable")[: size - n_random]
+        chosen = np.concatenate([chosen, nearest])
+    return np.sort(chosen)
+
+
+def compare(sample_id: np.ndarray, analytical: pd.DataFrame, sixdof: pd.DataFrame) -> pd.DataFrame:
+    """One row per checked sample: the analytical and 6-DOF figures side by side, `agree`
+    when both put the sample in the same roll class."""
+    table = {"sample_id": sample_id}
+    for column in COMPARED:
+        table[f"analytical_{column}"] = analytical[column].to_numpy()
+        table[f"sixdof_{column}"] = sixdof[column].to_numpy()
+    out = pd.DataFrame(table)
+    out["agree"] = out["analytical_roll_class"].astype(str).to_numpy() == out["sixdof_roll_class"].astype(str).to_numpy()
+    return out
