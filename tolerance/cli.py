@@ -123,7 +123,12 @@ def cmd_bench(args) -> int:
     from tolerance.bench import bench_analytical
 
     config = _config(args)
-    sizes = [int(s) for s in args.sizes.split(",")]
+    try:
+        sizes = [int(s) for s in args.sizes.split(",")]
+    except ValueError:
+        sizes = []
+    if not sizes or min(sizes) < 1:
+        raise SpecError(f"--sizes {args.sizes!r}: expected comma-separated whole numbers of vehicles, each at least 1")
     result = bench_analytical(config, sizes)
     lines = [f"analytical roll program, step {result['roll_step_s']} s, {result['threads']} threads"]
     for row in result["analytical"]:

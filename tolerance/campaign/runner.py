@@ -65,7 +65,7 @@ def _prepare(run_dir: Path, digest: str, resume: bool) -> None:
                 f"refusing to resume {run_dir}: it was made from a different config "
                 f"(hash {manifest['config_hash'][:12]}, this one {digest[:12]})"
             )
-    (run_dir / "chunks").mkdir(parents=True, exist_ok=True)
+    run_dir.mkdir(parents=True, exist_ok=True)
 
 
 def _backend(backend: str, scheduler: str | None):
@@ -115,7 +115,10 @@ def run_campaign(
         "versions": store.dependency_versions(),
         "status": "running",
     }
+    # The manifest first, so that a run killed at any moment leaves either an empty directory
+    # or one that --resume recognises.
     store.write_json(manifest, run_dir / store.MANIFEST)
+    (run_dir / "chunks").mkdir(exist_ok=True)
 
     started = time.perf_counter()
     ranges = chunk_ranges(campaign)

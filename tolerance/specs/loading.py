@@ -74,10 +74,28 @@ def get_path(data: Any, path: str) -> Any:
     return node
 
 
-def describe_errors(exc: ValidationError) -> str:
+def _field_path(loc: tuple, data: Any) -> str:
+    """The dotted field path of an error location, without the tags pydantic inserts for a
+    discriminated union (`atmosphere.exponential.scale_height_ft` -> `atmosphere.scale_height_ft`):
+    a segment that is not a key of its mapping but is one of its values is such a tag."""
+    parts, node = [], data
+    for seg in loc:
+        if isinstance(node, dict) and seg not in node and isinstance(seg, str) and seg in node.values():
+            continue
+        parts.append(str(seg))
+        if isinstance(node, dict):
+            node = node.get(seg)
+        elif isinstance(node, list) and isinstance(seg, int) and seg < len(node):
+            node = node[seg]
+        else:
+            node = None
+    return ".".join(parts)
+
+
+def describe_errors(exc: ValidationError, data: Any = None) -> str:
     parts = []
     for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        loc = _field_path(err["loc"], data) or "(top level)"
         if err["type"] == "extra_forbidden":
             parts.append(f"`{loc}` is not a known field")
         elif err["type"] == "missing":
@@ -94,7 +112,7 @@ def build(model: type[M], data: dict[str, Any], source: str) -> M:
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise SpecError(f"invalid {source}: {describe_errors(exc)}.") from None
+        raise SpecError(f"invalid {source}: {describe_errors(exc, data)}.") from None
 
 
 def load(model: type[M], path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> M:

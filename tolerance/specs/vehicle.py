@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from tolerance.units import FT_PER_M
 
@@ -39,15 +39,17 @@ class MassProperties(Spec):
     reference_length_ft: Positive = Field(description="d, reference length of the coefficients")
     reference_area_ft2: Positive = Field(description="S, reference area of the coefficients")
 
-    @model_validator(mode="after")
-    def _roll_below_pitch(self) -> MassProperties:
-        lateral = min(self.pitch_inertia_slug_ft2, self.yaw_inertia_slug_ft2 or self.pitch_inertia_slug_ft2)
-        if self.roll_inertia_slug_ft2 >= lateral:
+    @field_validator("roll_inertia_slug_ft2")
+    @classmethod
+    def _roll_below_pitch(cls, roll: float, info: ValidationInfo) -> float:
+        given = [info.data.get(k) for k in ("pitch_inertia_slug_ft2", "yaw_inertia_slug_ft2")]
+        lateral = min((x for x in given if x is not None), default=None)
+        if lateral is not None and roll >= lateral:
             raise ValueError(
-                "roll_inertia_slug_ft2 must be below the pitch and yaw inertia "
-                f"(I_x = {self.roll_inertia_slug_ft2} >= I = {lateral}): p_cr (Eq. 18) needs I > I_x"
+                f"the roll inertia must be below the pitch and yaw inertia (I_x = {roll} >= I = {lateral}):"
+                " p_cr (Eq. 18) needs I > I_x"
             )
-        return self
+        return roll
 
 
 class AeroRow(Spec):
