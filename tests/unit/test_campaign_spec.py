@@ -1,0 +1,255 @@
+"""Campaign spec: the shipped file, `--set` overrides, `set` on the vehicle, and every bad input
+rejected with the field's path in the message."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pydantic import ValidationError
+
+from tolerance.specs.campaign import SEED_BLOCK, CampaignSpec, Polar, check_against_vehicle, load_campaign
+from tolerance.specs.loading import SpecError
+from tolerance.specs.vehicle import VehicleConfig
+
+ROOT = Path(__file__).resolve().parents[2]
+BASELINE = ROOT / "configs" / "baseline-tolerances.yaml"
+REFERENCE = ROOT / "configs" / "reference-1969.yaml"
+
+
+def minimal(**changes) -> dict:
+    data = {
+        "vehicle": "unused.yaml",
+        "samples": 1000,
+        "seed": 1,
+        "tolerances": {
+            "asymmetry.cn0": {"dist": "normal", "mean": 0.0, "std": 1e-4},
+            "asymmetry.cm0": {"dist": "uniform", "low": -1e-4, "high": 1e-4},
+        },
+    }
+    return data | changes
+
+
+def test_shipped_campaign_loads_with_its_vehicle():
+    campaign, vehicle = load_campaign(BASELINE)
+    assert campaign.name == "baseline-tolerances"
+    assert (campaign.samples, campaign.seed, campaign.design) == (100000, 20261212, "random")
+    assert campaign.chunk_size % SEED_BLOCK == 0
+    assert isinstance(campaign.tolerances["asymmetry.cg_offset"], Polar)
+    assert campaign.tolerances["asymmetry.cg_offset"].angle.high == pytest.approx(2 * np.pi)
+    assert campaign.perturbed_fields == (
+        "asymmetry.cn0", "asymmetry.cm0", "asymmetry.cg_offset_y_ft", "asymmetry.cg_offset_z_ft", "entry.roll_rate_rad_s",
+    )  # fmt: skip
+    assert [t.name for t in campaign.tables] == ["asymmetry.cn0", "asymmetry.cn0 x asymmetry.cm0"]
+    assert campaign.limits == {"max_load_factor_g": 10.0}
+    assert (campaign.gate.max_lockin_probability, campaign.gate.confidence) == (1e-3, 0.95)
+    assert (campaign.sixdof.samples, campaign.sixdof.select) == (200, "stratified")
+    assert vehicle.name == "reference-1969" and vehicle.entry.roll_rate_rad_s == 12.56
+
+
+def test_overrides_reach_dotted_tolerance_keys_and_set():
+    campaign, vehicle = load_campaign(
+        BASELINE,
+        ["samples=1000", "tolerances.asymmetry.cn0.std=0.0002", "tolerances.asymmetry.cg_offset.radius.scale=0.002",
+         "set.entry.roll_rate_rad_s=13.5", "tables.0.bins=5", "design=lhs"],
+    )  # fmt: skip
+    assert campaign.samples == 1000 and campaign.design == "lhs"
+    assert campaign.tolerances["asymmetry.cn0"].std == 0.0002
+    assert campaign.tolerances["asymmetry.cg_offset"].radius.scale == 0.002
+    assert campaign.tables[0].bins == 5
+    assert vehicle.entry.roll_rate_rad_s == 13.5
+
+
+def test_override_adds_and_replaces_whole_rules():
+    campaign, _ = load_campaign(
+        BASELINE,
+        ["tolerances.mass.mass_slug={dist: normal, mean: 2.7, std: 0.01}", "tolerances.asymmetry.cm0={dist: fixed, value: 1.0e-4}"],
+    )
+    assert campaign.tolerances["mass.mass_slug"].std == 0.01
+    assert campaign.tolerances["asymmetry.cm0"].dist == "fixed"
+    assert "mass.mass_slug" in campaign.perturbed_fields
+
+
+def test_override_of_a_field_of_a_missing_rule_is_an_error():
+    with pytest.raises(SpecError, match="tolerances.mass.mass_slug.std.*no tolerance"):
+        load_campaign(BASELINE, ["tolerances.mass.mass_slug.std=1"])
+
+
+def test_vehicle_path_is_relative_to_the_campaign_file(tmp_path, monkeypatch):
+    vehicle = yaml.safe_load(REFERENCE.read_text())
+    vehicle["name"] = "moved"
+    (tmp_path / "vehicles").mkdir()
+    (tmp_path / "vehicles" / "v.yaml").write_text(yaml.safe_dump(vehicle))
+    campaign = yaml.safe_load(BASELINE.read_text()) | {"vehicle": "../vehicles/v.yaml"}
+    (tmp_path / "campaigns").mkdir()
+    (tmp_path / "campaigns" / "c.yaml").write_text(yaml.safe_dump(campaign))
+    monkeypatch.chdir(ROOT / "configs")
+    _, loaded = load_campaign(tmp_path / "campaigns" / "c.yaml")
+    assert loaded.name == "moved"
+
+
+def test_set_reaches_default_fields_and_list_items():
+    _, vehicle = load_campaign(
+        BASELINE, ["set.numerics.roll_step_s=0.02", "set.aero.table.0.ca=0.13", "set.asymmetry.cg_offset_z_ft=0.001"]
+    )
+    assert vehicle.numerics.roll_step_s == 0.02
+    assert vehicle.aero.table[0].ca == 0.13
+    assert vehicle.asymmetry.cg_offset_z_ft == 0.001
+    assert vehicle.entry.roll_rate_rad_s == 12.56  # the campaign's own `set` is kept
+
+
+def test_set_is_validated_by_the_vehicle_spec():
+    with pytest.raises(SpecError, match=r"campaign's `set`: `mass.mass_slug`: Input should be greater than 0"):
+        load_campaign(BASELINE, ["set.mass.mass_slug=-1.0"])
+
+
+BAD = [
+    ("tolerances.asymmetry.cn0.dist=gauss", ["`tolerances.asymmetry.cn0`", "gauss"]),
+    ("tolerances.asymmetry.cn0.std=-1", ["`tolerances.asymmetry.cn0.std`", "greater than 0"]),
+    ("tolerances.asymmetry.cn0.std=0", ["`tolerances.asymmetry.cn0.std`", "greater than 0"]),
+    ("tolerances.asymmetry.cn0.sd=1", ["`tolerances.asymmetry.cn0.sd` is not a known field"]),
+    ("tolerances.asymmetry.cn0={dist: normal, mean: 0}", ["`tolerances.asymmetry.cn0.std` is required"]),
+    ("tolerances.entry.roll_rate_rad_s.low=18", ["`tolerances.entry.roll_rate_rad_s`", "low must be below high"]),
+    ("tolerances.entry.roll_rate_rad_s.low=40", ["`tolerances.entry.roll_rate_rad_s`", "low must be below high"]),
+    ("tolerances.entry.roll_rate_rad_s={dist: truncnormal, mean: 0, std: 1, low: 40, high: 50}",
+     ["`tolerances.entry.roll_rate_rad_s`", "no probability"]),
+    ("tolerances.asymmetry.cm0={dist: uniform, low: 1, high: 1}", ["`tolerances.asymmetry.cm0`", "low must be below high"]),
+    ("tolerances.asymmetry.cm0={dist: lognormal, median: 1, sigma: -0.1}", ["`tolerances.asymmetry.cm0.sigma`"]),
+    ("tolerances.asymmetry.cm0={dist: lognormal, median: 0, sigma: 0.1}", ["`tolerances.asymmetry.cm0.median`"]),
+    ("tolerances.asymmetry.cm0={dist: rayleigh, scale: -1}", ["`tolerances.asymmetry.cm0.scale`"]),
+    ("tolerances.asymmetry.cm0={dist: fixed, value: .nan}", ["`tolerances.asymmetry.cm0.value`"]),
+    ("tolerances.asymmetry.cg_offset.radius={dist: normal, mean: 0, std: 1}",
+     ["`tolerances.asymmetry.cg_offset.radius`", "must not be negative"]),
+    ("tolerances.asymmetry.cg_offset.angle={dist: gamma}", ["`tolerances.asymmetry.cg_offset.angle`", "gamma"]),
+    ("tolerances={}", ["`tolerances`", "at least 1"]),
+    ("samples=0", ["`samples`", "greater than 0"]),
+    ("samples=-5", ["`samples`", "greater than 0"]),
+    ("samples=many", ["`samples`"]),
+    ("seed=-1", ["`seed`"]),
+    ("design=halton", ["`design`"]),
+    ("design=sobol", ["`design`", "2**30"]),  # with samples = 2**31 below
+    ("chunk_size=20000", ["`chunk_size`", "multiple of the seed block 4096"]),
+    ("chunk_size=0", ["`chunk_size`"]),
+    ("sample=10", ["`sample` is not a known field"]),
+    ("tolerances.asymmetry.cnx={dist: fixed, value: 0}", ["`tolerances.asymmetry.cnx`", "not a numeric field", "asymmetry.cn0"]),
+    ("tolerances.asymmetry.offset={dist: polar, radius: {dist: rayleigh, scale: 1}}",
+     ["`tolerances.asymmetry.offset`", "`asymmetry.offset_y_ft` is not a numeric field"]),
+    ("tolerances.name={dist: fixed, value: 1}", ["`tolerances.name`", "not a numeric field"]),
+    ("tolerances.aero.table.0.mach={dist: fixed, value: 1}", ["`tolerances.aero.table.0.mach`", "Mach"]),
+    ("tolerances.asymmetry.cg_offset_y_ft={dist: fixed, value: 0}", ["`tolerances`", "perturbed by both"]),
+    ("set.entry.roll_rate=1", ["`set.entry.roll_rate`", "not a numeric field", "entry.roll_rate_rad_s"]),
+    ("set.entry.roll_rate_rad_s=fast", ["`set.entry.roll_rate_rad_s`"]),
+    ("tables.0.by=entry.velocity_ft_s", ["`tables`", "`entry.velocity_ft_s` is not sampled"]),
+    ("tables.0.bins=0", ["`tables.0.bins`", "greater than 0"]),
+    ("tables.0.by=[asymmetry.cn0, asymmetry.cm0, entry.roll_rate_rad_s]", ["`tables.0.by`", "one or two"]),
+    ("tables.0.by=[asymmetry.cn0, asymmetry.cn0]", ["`tables.0.by`", "distinct"]),
+    ("correlation={paths: [asymmetry.cn0, asymmetry.cm0], matrix: [[1, 0.5], [0.4, 1]]}", ["`correlation`", "symmetric"]),
+    ("correlation={paths: [asymmetry.cn0, asymmetry.cm0], matrix: [[1, 0.5], [0.5, 2]]}", ["`correlation`", "unit diagonal"]),
+    ("correlation={paths: [asymmetry.cn0, asymmetry.cm0], matrix: [[1, 1], [1, 1]]}", ["`correlation`", "positive definite"]),
+    ("correlation={paths: [asymmetry.cn0, asymmetry.cm0], matrix: [[1, 0.5]]}", ["`correlation`", "2 x 2"]),
+    ("correlation={paths: [asymmetry.cn0, asymmetry.cm0], matrix: [[1, 1.5], [1.5, 1]]}", ["`correlation`", "[-1, 1]"]),
+    ("correlation={paths: [asymmetry.cn0, mass.mass_slug], matrix: [[1, 0], [0, 1]]}",
+     ["`correlation`", "`mass.mass_slug` is not a tolerance key"]),
+    ("correlation={paths: [asymmetry.cn0, asymmetry.cg_offset], matrix: [[1, 0], [0, 1]]}", ["`correlation`", "polar"]),
+    ("correlation={paths: [asymmetry.cn0], matrix: [[1]]}", ["`correlation.paths`"]),
+    ("sixdof.samples=-1", ["`sixdof.samples`"]),
+    ("sixdof.samples=200000", ["`sixdof`", "cannot exceed"]),
+    ("sixdof.select=all", ["`sixdof.select`"]),
+    ("sixdof.random_fraction=1.5", ["`sixdof.random_fraction`"]),
+    ("gate.max_lockin_probability=0", ["`gate.max_lockin_probability`"]),
+    ("gate.confidence=1.5", ["`gate.confidence`"]),
+    ("limits.lockin=1", ["`limits`", "lockin"]),
+    ("limits.max_load_factor_g=.inf", ["`limits.max_load_factor_g`"]),
+    ("vehicle=nope.yaml", ["cannot read config", "nope.yaml"]),
+]
+
+
+@pytest.mark.parametrize(("override", "expected"), BAD, ids=[b[0] for b in BAD])
+def test_bad_input_names_the_field(override, expected):
+    extra = ["samples=2147483648"] if override == "design=sobol" else []
+    with pytest.raises(SpecError) as info:
+        load_campaign(BASELINE, [*extra, override])
+    message = without_union_tags(str(info.value))
+    for text in expected:
+        assert text in message
+
+
+def without_union_tags(message: str) -> str:
+    """`tolerances.x.normal.std` -> `tolerances.x.std`: describe_errors keeps pydantic's
+    union tag in the path today (see test_specs.py); the test accepts either form."""
+    return re.sub(r"\.(fixed|normal|truncnormal|uniform|lognormal|rayleigh|polar)(?=[.`])", "", message)
+
+
+def test_validation_error_locates_the_field():
+    data = minimal()
+    data["tolerances"]["asymmetry.cn0"]["std"] = -1.0
+    with pytest.raises(ValidationError) as info:
+        CampaignSpec.model_validate(data)
+    assert [e["loc"] for e in info.value.errors()] == [("tolerances", "asymmetry.cn0", "normal", "std")]
+
+
+def test_defaults():
+    campaign = CampaignSpec.model_validate(minimal())
+    assert campaign.design == "random" and campaign.chunk_size % SEED_BLOCK == 0
+    assert campaign.set == {} and campaign.limits == {} and campaign.tables == [] and campaign.correlation is None
+    assert campaign.sixdof.samples == 0 and 0 < campaign.gate.confidence < 1
+    assert campaign.sampled_columns == ("sample_id", "asymmetry.cn0", "asymmetry.cm0")
+
+
+def test_check_against_vehicle():
+    vehicle = VehicleConfig.model_validate(yaml.safe_load(REFERENCE.read_text()))
+    tolerances = minimal()["tolerances"] | {"mass.mass_slug": {"dist": "normal", "mean": 2.7, "std": 0.01}}
+    check_against_vehicle(CampaignSpec.model_validate(minimal(tolerances=tolerances)), vehicle)
+    with pytest.raises(SpecError, match=r"`tolerances.mass.mass`: `mass.mass` is not a numeric field"):
+        check_against_vehicle(CampaignSpec.model_validate(minimal(tolerances={"mass.mass": {"dist": "fixed", "value": 1}})), vehicle)
+
+
+def test_table_paths_resolve_to_sampled_columns():
+    tolerances = minimal()["tolerances"] | {"asymmetry.cg_offset": {"dist": "polar", "radius": {"dist": "rayleigh", "scale": 1e-3}}}
+    campaign = CampaignSpec.model_validate(
+        minimal(tolerances=tolerances, tables=[{"by": "asymmetry.cg_offset"}, {"by": ["asymmetry.cg_offset.angle_rad", "asymmetry.cn0"]}])
+    )
+    assert campaign.column_of("asymmetry.cg_offset") == "asymmetry.cg_offset.radius"
+    assert campaign.column_of("asymmetry.cn0") == "asymmetry.cn0"
+    assert campaign.tables[1].name == "asymmetry.cg_offset.angle_rad x asymmetry.cn0"
+
+
+finite = st.floats(-1e6, 1e6, allow_nan=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(low=finite, high=finite)
+def test_uniform_is_valid_exactly_when_low_below_high(low, high):
+    data = minimal(tolerances={"asymmetry.cn0": {"dist": "uniform", "low": low, "high": high}})
+    if low < high:
+        assert CampaignSpec.model_validate(data).tolerances["asymmetry.cn0"].high == high
+    else:
+        with pytest.raises(ValidationError, match="low must be below high"):
+            CampaignSpec.model_validate(data)
+
+
+@settings(max_examples=40, deadline=None)
+@given(k=st.integers(2, 5), rank_deficit=st.integers(0, 2), seed=st.integers(0, 2**32 - 1))
+def test_correlation_accepted_exactly_when_full_rank(k, rank_deficit, seed):
+    rank = max(1, k - rank_deficit)
+    a = np.random.default_rng(seed).normal(size=(k, rank))
+    cov = a @ a.T + (1e-3 * np.eye(k) if rank == k else 0)
+    d = np.sqrt(np.diag(cov))
+    r = cov / np.outer(d, d)
+    r = (r + r.T) / 2
+    np.fill_diagonal(r, 1.0)
+    paths = [f"asymmetry.c{i}" for i in range(k)]
+    data = minimal(
+        tolerances={p: {"dist": "normal", "mean": 0, "std": 1} for p in paths},
+        correlation={"paths": paths, "matrix": r.tolist()},
+    )
+    if rank == k:
+        assert np.allclose(CampaignSpec.model_validate(data).correlation.cholesky @ CampaignSpec.model_validate(data).correlation.cholesky.T, r)
+    else:
+        with pytest.raises(ValidationError, match="positive definite"):
+            CampaignSpec.model_validate(data)

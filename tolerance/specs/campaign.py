@@ -1,0 +1,357 @@
+"""The campaign: which vehicle, which tolerances, how many samples, what to tabulate and gate.
+
+A campaign file names a vehicle config (relative to itself), optional `set` overrides of that
+vehicle, and tolerances keyed by the dotted path of the field they perturb (see
+tolerance.specs.distributions). Everything a user can get wrong is checked here, on the
+fields; `check_against_vehicle` checks the paths against the vehicle, and `load_campaign`
+reads both files and applies `--set` overrides.
+"""
+
+from __future__ import annotations
+
+import difflib
+import re
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, ValidationInfo, field_validator, model_validator
+
+from tolerance.specs.distributions import (
+    Fixed,
+    LogNormal,
+    Normal,
+    Polar,
+    Rayleigh,
+    ScalarDist,
+    Tolerance,
+    TruncNormal,
+    Uniform,
+)
+from tolerance.specs.loading import SpecError, build, parse_override, read_yaml, set_path
+from tolerance.specs.vehicle import Spec, VehicleConfig
+
+__all__ = [
+    "SEED_BLOCK", "CampaignSpec", "Correlation", "Fixed", "Gate", "LogNormal", "Normal", "Polar",
+    "Rayleigh", "ScalarDist", "SixDof", "TableSpec", "Tolerance", "TruncNormal", "Uniform",
+    "check_against_vehicle", "load_campaign",
+]  # fmt: skip
+
+# Samples are drawn in blocks of this many, block b from SeedSequence(seed).spawn child b:
+# any chunking into multiples of it gives the same samples (tolerance.campaign.sampling).
+SEED_BLOCK = 4096
+SAMPLE_ID = "sample_id"
+MAX_SOBOL_SAMPLES = 2**30  # scipy's Sobol with its default 30 bits
+# Largest asymmetry of a "symmetric" correlation matrix written by hand (rounding only).
+SYMMETRY_TOLERANCE = 1e-12
+
+DOTTED_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
+LIMIT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _check_path(path: str, what: str) -> str:
+    if not DOTTED_PATH.fullmatch(path):
+        raise ValueError(f"{what} {path!r} is not a dotted path of field names (e.g. asymmetry.cn0)")
+    return path
+
+
+class Correlation(Spec):
+    """Correlation of scalar tolerances through a Gaussian copula: the normal scores
+    Phi^-1(F(x)) of the listed tolerances have correlation `matrix` (rows in `paths` order)."""
+
+    paths: list[str] = Field(min_length=2, description="scalar tolerance keys")
+    matrix: list[list[float]]
+
+    @model_validator(mode="after")
+    def _valid_matrix(self) -> Correlation:
+        k = len(self.paths)
+        if len(set(self.paths)) != k:
+            raise ValueError(f"paths must be distinct, got {self.paths}")
+        if len(self.matrix) != k or any(len(row) != k for row in self.matrix):
+            shape = f"{len(self.matrix)} rows of lengths {[len(r) for r in self.matrix]}"
+            raise ValueError(f"matrix must be {k} x {k} (one row and column per path), got {shape}")
+        r = np.array(self.matrix)
+        if np.any(np.diag(r) != 1.0):
+            raise ValueError(f"matrix must have a unit diagonal, got {np.diag(r).tolist()}")
+        i, j = np.unravel_index(np.argmax(np.abs(r - r.T)), r.shape)
+        if abs(r[i, j] - r[j, i]) > SYMMETRY_TOLERANCE:
+            raise ValueError(f"matrix must be symmetric: matrix[{i}][{j}] = {r[i, j]} but matrix[{j}][{i}] = {r[j, i]}")
+        if np.any(np.abs(r) > 1):
+            raise ValueError("matrix entries must lie in [-1, 1]")
+        smallest = np.linalg.eigvalsh(r).min()
+        if smallest <= 1e-10:
+            raise ValueError(
+                f"matrix must be positive definite (smallest eigenvalue {smallest:.3g}); "
+                "correlations of +-1 mean one tolerance drives the other: sample it once"
+            )
+        return self
+
+    @property
+    def cholesky(self) -> np.ndarray:
+        """Lower-triangular L with L L^T = matrix, shape (k, k)."""
+        return np.linalg.cholesky(np.array(self.matrix))
+
+
+class SixDof(Spec):
+    """The 6-DOF check on a subset of the samples."""
+
+    samples: int = Field(0, ge=0, description="size of the subset; 0 skips the 6-DOF check")
+    select: Literal["random", "stratified"] = Field(
+        "stratified", description="stratified: a random share plus the samples nearest a class boundary"
+    )
+    random_fraction: float = Field(0.5, ge=0, le=1, description="stratified: share of the subset drawn at random")
+
+
+class TableSpec(Spec):
+    """A probability table binned by one or two sampled quantities (quantile bins of the samples)."""
+
+    by: tuple[str] | tuple[str, str] = Field(description="a tolerance key (a polar key bins its radius) or a sampled column")
+    bins: int = Field(10, gt=0, description="bins per path (a 2-path table has bins**2 cells)")
+
+    @field_validator("by", mode="before")
+    @classmethod
+    def _one_or_two(cls, by: Any) -> Any:
+        by = [by] if isinstance(by, str) else by
+        if isinstance(by, (list, tuple)):
+            if not 1 <= len(by) <= 2:
+                raise ValueError(f"by must list one or two paths, got {len(by)}")
+            if len(set(by)) != len(by):
+                raise ValueError(f"by must list distinct paths, got {list(by)}")
+        return by
+
+    @property
+    def name(self) -> str:
+        """The table's label in the output: 'a.b' or 'a.b x c.d'."""
+        return " x ".join(self.by)
+
+
+class Gate(Spec):
+    """The CI gate: pass when the upper confidence bound of P(lock-in) is at most the limit."""
+
+    max_lockin_probability: float = Field(1e-3, gt=0, lt=1)
+    confidence: float = Field(0.95, gt=0, lt=1, description="also the confidence of every table's bounds")
+
+
+class CampaignSpec(Spec):
+    """A Monte Carlo campaign, as in configs/baseline-tolerances.yaml.
+
+    Sampled values replace the vehicle's values (after `set`) for the perturbed fields; the
+    order of `tolerances` fixes which uniform dimension each one draws, so reordering them
+    changes the samples.
+    """
+
+    name: str = Field("campaign", min_length=1)
+    vehicle: str = Field(min_length=1, description="vehicle config file, relative to the campaign file")
+    set: dict[str, float] = Field(default_factory=dict, description="vehicle field (dotted path) -> value")
+    samples: int = Field(gt=0)
+    seed: int = Field(ge=0)
+    design: Literal["random", "lhs", "sobol"] = "random"
+    chunk_size: int = Field(5 * SEED_BLOCK, gt=0, description=f"vehicles per chunk, a multiple of {SEED_BLOCK}")
+    tolerances: dict[str, Tolerance] = Field(min_length=1, description="field path (or polar key) -> distribution")
+    correlation: Correlation | None = None
+    sixdof: SixDof = Field(default_factory=SixDof)
+    limits: dict[str, float] = Field(default_factory=dict, description="outcome column -> threshold; event: value > threshold")
+    tables: list[TableSpec] = Field(default_factory=list)
+    gate: Gate = Field(default_factory=Gate)
+
+    @field_validator("set")
+    @classmethod
+    def _set_paths(cls, values: dict[str, float]) -> dict[str, float]:
+        for path in values:
+            _check_path(path, "set path")
+        return values
+
+    @field_validator("design")
+    @classmethod
+    def _sobol_size(cls, design: str, info: ValidationInfo) -> str:
+        samples = info.data.get("samples")
+        if design == "sobol" and samples is not None and samples > MAX_SOBOL_SAMPLES:
+            raise ValueError(f"sobol draws at most 2**30 = {MAX_SOBOL_SAMPLES} samples, got samples = {samples}")
+        return design
+
+    @field_validator("chunk_size")
+    @classmethod
+    def _whole_blocks(cls, size: int) -> int:
+        if size % SEED_BLOCK:
+            raise ValueError(
+                f"chunk_size must be a multiple of the seed block {SEED_BLOCK} "
+                f"(e.g. {max(1, round(size / SEED_BLOCK)) * SEED_BLOCK})"
+            )
+        return size
+
+    @field_validator("tolerances")
+    @classmethod
+    def _distinct_columns(cls, tolerances: dict[str, Any]) -> dict[str, Any]:
+        owner: dict[str, str] = {SAMPLE_ID: "(the sample id)"}
+        for key, dist in tolerances.items():
+            _check_path(key, "tolerance key")
+            columns = Polar.fields(key) + Polar.info_columns(key) if isinstance(dist, Polar) else (key,)
+            for column in columns:
+                if column in owner:
+                    raise ValueError(f"`{column}` is perturbed by both `{owner[column]}` and `{key}`")
+                owner[column] = key
+        return tolerances
+
+    @field_validator("correlation")
+    @classmethod
+    def _scalar_paths(cls, correlation: Correlation | None, info: ValidationInfo) -> Correlation | None:
+        tolerances = info.data.get("tolerances")
+        if correlation is None or tolerances is None:
+            return correlation
+        for path in correlation.paths:
+            if path not in tolerances:
+                raise ValueError(f"paths: `{path}` is not a tolerance key (keys: {', '.join(tolerances)})")
+            if isinstance(tolerances[path], Polar):
+                raise ValueError(f"paths: `{path}` is a polar tolerance; only scalar tolerances can be correlated")
+        return correlation
+
+    @field_validator("sixdof")
+    @classmethod
+    def _subset_fits(cls, sixdof: SixDof, info: ValidationInfo) -> SixDof:
+        samples = info.data.get("samples")
+        if samples is not None and sixdof.samples > samples:
+            raise ValueError(f"samples ({sixdof.samples}) cannot exceed the campaign's samples ({samples})")
+        return sixdof
+
+    @field_validator("limits")
+    @classmethod
+    def _limit_names(cls, limits: dict[str, float]) -> dict[str, float]:
+        for name in limits:
+            if not LIMIT_NAME.fullmatch(name) or name == "lockin" or name.startswith("class_"):
+                raise ValueError(
+                    f"{name!r} must be an outcome column name (letters, digits, _), "
+                    "not `lockin` or `class_*` (those name the table's own columns)"
+                )
+        return limits
+
+    @field_validator("tables")
+    @classmethod
+    def _sampled_paths(cls, tables: list[TableSpec], info: ValidationInfo) -> list[TableSpec]:
+        tolerances = info.data.get("tolerances")
+        if tolerances is None:
+            return tables
+        columns = _sampled_columns(tolerances)
+        for i, table in enumerate(tables):
+            for path in table.by:
+                if path not in tolerances and path not in columns:
+                    raise ValueError(f"{i}.by: `{path}` is not sampled; by paths are tolerance keys or sampled columns")
+        return tables
+
+    @property
+    def perturbed_fields(self) -> tuple[str, ...]:
+        """Vehicle fields the campaign samples, in tolerance order (polar keys expanded)."""
+        return tuple(f for key in self.tolerances for f, _ in _field_rules(key, self.tolerances[key]))
+
+    @property
+    def sampled_columns(self) -> tuple[str, ...]:
+        """Every column of tolerance.campaign.sampling.sample_columns, in its order."""
+        return _sampled_columns(self.tolerances)
+
+    def column_of(self, path: str) -> str:
+        """The sampled column a table path bins: a polar key's radius, else the path itself."""
+        if isinstance(self.tolerances.get(path), Polar):
+            return Polar.info_columns(path)[0]
+        return path
+
+
+def _field_rules(key: str, dist: Any) -> list[tuple[str, str]]:
+    """(vehicle field, rule key) pairs of one tolerance."""
+    return [(f, key) for f in Polar.fields(key)] if isinstance(dist, Polar) else [(key, key)]
+
+
+def _sampled_columns(tolerances: dict[str, Any]) -> tuple[str, ...]:
+    columns = [SAMPLE_ID]
+    for key, dist in tolerances.items():
+        columns += list(Polar.fields(key) + Polar.info_columns(key)) if isinstance(dist, Polar) else [key]
+    return tuple(columns)
+
+
+def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
+    """Raise SpecError naming the campaign path when a `set` or tolerance path is not a
+    numeric field of `vehicle`, or is a field that takes no per-vehicle value.
+
+    Table and correlation paths refer to tolerances (checked by CampaignSpec), so they are
+    covered by the tolerance check.
+    """
+    # batch.py holds the one definition of "numeric field" and of per-vehicle columns; it pulls
+    # in the physics, so it is imported only here.
+    from tolerance.batch import make_batch, numeric_fields
+
+    fields = numeric_fields(vehicle)
+
+    def missing(where: str, path: str) -> SpecError:
+        close = difflib.get_close_matches(path, list(fields), n=3)
+        hint = f"; did you mean {' or '.join(f'`{c}`' for c in close)}?" if close else ""
+        return SpecError(f"`{where}`: `{path}` is not a numeric field of vehicle {vehicle.name!r}{hint}")
+
+    for path in campaign.set:
+        if path not in fields:
+            raise missing(f"set.{path}", path)
+    for key, dist in campaign.tolerances.items():
+        for field, _ in _field_rules(key, dist):
+            if field not in fields:
+                raise missing(f"tolerances.{key}", field)
+            try:
+                make_batch(vehicle, {field: np.array([fields[field]])})
+            except SpecError as exc:
+                raise SpecError(f"`tolerances.{key}`: {exc}") from None
+
+
+def _apply_override(data: dict[str, Any], text: str) -> None:
+    """`--set` into the campaign; `tolerances.` and `set.` keys themselves contain dots."""
+    path, value = parse_override(text)
+    head, _, rest = path.partition(".")
+    if head not in ("tolerances", "set") or not rest:
+        set_path(data, path, value)
+        return
+    group = data.setdefault(head, {})
+    if not isinstance(group, dict):
+        raise SpecError(f"--set {path}: `{head}` is a value, not a group of fields")
+    if head == "set":
+        group[rest] = value
+        return
+    matches = [k for k in group if rest == k or rest.startswith(f"{k}.")]
+    key = max(matches, key=len) if matches else None
+    if key is None and not isinstance(value, dict):
+        raise SpecError(
+            f"--set {path}: no tolerance `{rest}` to change; to add one give the whole rule, "
+            f"e.g. --set 'tolerances.{rest}={{dist: normal, mean: 0, std: 1}}'"
+        )
+    if key is None or key == rest:
+        group[rest] = value
+    elif not isinstance(group[key], dict):
+        raise SpecError(f"--set {path}: tolerance `{key}` is a value, not a group of fields")
+    else:
+        set_path(group[key], rest[len(key) + 1 :], value)
+
+
+def load_campaign(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> tuple[CampaignSpec, VehicleConfig]:
+    """Read a campaign file and its vehicle; apply `--set` overrides, then the campaign's `set`.
+
+    Parameters
+    ----------
+    path : campaign YAML file.
+    overrides : 'dotted.path=value' strings into the campaign, e.g. 'samples=1000',
+        'tolerances.asymmetry.cn0.std=0.0002', 'set.entry.roll_rate_rad_s=13'.
+
+    Returns
+    -------
+    (campaign, vehicle) : the vehicle with the campaign's `set` applied, checked against the
+        campaign by `check_against_vehicle`. Raises SpecError naming the field otherwise.
+    """
+    path = Path(path)
+    data = read_yaml(path)
+    for text in overrides:
+        _apply_override(data, text)
+    campaign = build(CampaignSpec, data, f"campaign {path}")
+    vehicle_path = Path(campaign.vehicle).expanduser()
+    if not vehicle_path.is_absolute():
+        vehicle_path = path.parent / vehicle_path
+    base = build(VehicleConfig, read_yaml(vehicle_path), f"vehicle config {vehicle_path}")
+    check_against_vehicle(campaign, base)
+    # Applied to the full dump so that fields left at their defaults in the file can be set too.
+    values = base.model_dump()
+    for field, value in campaign.set.items():
+        set_path(values, field, value)
+    vehicle = build(VehicleConfig, values, f"vehicle config {vehicle_path} with the campaign's `set`")
+    return campaign, vehicle

@@ -1,0 +1,140 @@
+"""Tolerance distributions: what a campaign draws for one vehicle field (or a 2-D offset).
+
+A tolerance is keyed in the campaign by the dotted path of the field it perturbs; `dist`
+picks the model. Scalar distributions perturb one field; `polar` perturbs a pair of fields
+(`<key>_y_ft`, `<key>_z_ft`) through a radius and an angle. Parameters are in the unit of the
+field they perturb (angles of `polar` in rad). Every constraint lives here; the sampler
+(tolerance.campaign.sampling) turns the models into inverse CDFs and re-checks nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal, Union
+
+from pydantic import Field, field_validator, model_validator
+
+from tolerance.specs.vehicle import Positive, Spec
+
+# Truncation bounds further than this many std from the mean leave no probability to sample.
+MAX_TRUNCATION_SIGMA = 30.0
+
+
+class Fixed(Spec):
+    """A constant: the field takes `value` in every sample."""
+
+    dist: Literal["fixed"]
+    value: float
+
+
+class Normal(Spec):
+    dist: Literal["normal"]
+    mean: float
+    std: Positive = Field(description="standard deviation (> 0; use `fixed` for a constant)")
+
+
+class TruncNormal(Spec):
+    """A normal(mean, std) restricted to [low, high] (mean may lie outside the interval)."""
+
+    dist: Literal["truncnormal"]
+    mean: float
+    std: Positive
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _interval(self) -> TruncNormal:
+        if self.low >= self.high:
+            raise ValueError(f"low must be below high (low = {self.low}, high = {self.high})")
+        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+        if a > MAX_TRUNCATION_SIGMA or b < -MAX_TRUNCATION_SIGMA:
+            raise ValueError(
+                f"[low, high] = [{self.low}, {self.high}] lies more than {MAX_TRUNCATION_SIGMA:g} std "
+                f"from the mean {self.mean}: it holds no probability to sample"
+            )
+        return self
+
+
+class Uniform(Spec):
+    dist: Literal["uniform"]
+    low: float
+    high: float
+
+    @model_validator(mode="after")
+    def _interval(self) -> Uniform:
+        if self.low >= self.high:
+            raise ValueError(f"low must be below high (low = {self.low}, high = {self.high})")
+        return self
+
+
+class LogNormal(Spec):
+    """exp of a normal: `median` = exp(mu), `sigma` the std of ln(x)."""
+
+    dist: Literal["lognormal"]
+    median: Positive
+    sigma: Positive = Field(description="standard deviation of ln(x)")
+
+
+class Rayleigh(Spec):
+    """Magnitude of a 2-D offset with iid normal(0, scale) components (physics.md, Tolerance practice)."""
+
+    dist: Literal["rayleigh"]
+    scale: Positive = Field(description="sigma per axis; a radial 99.73 % tolerance T gives scale = T/3.44")
+
+
+ScalarDist = Annotated[
+    Union[Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh], Field(discriminator="dist")
+]
+
+
+def full_turn() -> Uniform:
+    return Uniform(dist="uniform", low=0.0, high=2.0 * math.pi)
+
+
+def lower_bound(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> float:
+    """The smallest value the distribution can take (-inf when unbounded below)."""
+    if isinstance(dist, Fixed):
+        return dist.value
+    if isinstance(dist, (TruncNormal, Uniform)):
+        return dist.low
+    if isinstance(dist, (LogNormal, Rayleigh)):
+        return 0.0
+    return -math.inf
+
+
+class Polar(Spec):
+    """A 2-D offset: y = r cos(angle), z = r sin(angle), with r and angle independent.
+
+    The rule key `k` perturbs the fields `k_y_ft` and `k_z_ft` (e.g. `asymmetry.cg_offset` ->
+    `asymmetry.cg_offset_y_ft`, `asymmetry.cg_offset_z_ft`); the angle is measured from +y
+    toward +z, in rad.
+    """
+
+    dist: Literal["polar"]
+    radius: ScalarDist = Field(description="magnitude, in the unit of the fields (>= 0)")
+    angle: ScalarDist = Field(default_factory=full_turn, description="rad; default uniform on [0, 2 pi)")
+
+    @field_validator("radius")
+    @classmethod
+    def _not_negative(cls, radius: Any) -> Any:
+        if lower_bound(radius) < 0:
+            raise ValueError(
+                f"a radius must not be negative, and a `{radius.dist}` radius can be "
+                f"(lowest value {lower_bound(radius)}); use rayleigh, lognormal, or bounds >= 0"
+            )
+        return radius
+
+    @staticmethod
+    def fields(key: str) -> tuple[str, str]:
+        """The vehicle fields a polar rule `key` perturbs: (y, z)."""
+        return f"{key}_y_ft", f"{key}_z_ft"
+
+    @staticmethod
+    def info_columns(key: str) -> tuple[str, str]:
+        """The sampled columns that are not vehicle fields: (radius, angle in rad)."""
+        return f"{key}.radius", f"{key}.angle_rad"
+
+
+Tolerance = Annotated[
+    Union[Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh, Polar], Field(discriminator="dist")
+]
