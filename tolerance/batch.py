@@ -18,31 +18,13 @@ from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphe
 from tolerance.physics.roll import RollVehicles, rotate_to_offset_frame
 from tolerance.physics.trajectory import Earth, FlightConditions, point_mass_trajectory
 from tolerance.specs.loading import SpecError
-from tolerance.specs.vehicle import VehicleConfig
+from tolerance.specs.vehicle import VehicleConfig, numeric_fields
 from tolerance.units import RAD_PER_DEG
 
 AERO_COEFFICIENTS = {"ca": "ca", "cna": "cna_per_rad", "cma": "cma_per_rad", "cmq": "cmq_per_rad", "clp": "clp_per_rad"}
 # Fields a trajectory depends on (prefixes): vehicles that share all of them share one.
 TRAJECTORY_FIELDS = ("mass.mass_slug", "mass.reference_area_ft2", "entry.velocity_ft_s",
                      "entry.flight_path_angle_deg", "entry.altitude_ft", "aero.", "atmosphere.", "earth.")  # fmt: skip
-
-
-def numeric_fields(config: VehicleConfig) -> dict[str, float]:
-    """Every numeric leaf of the config by dotted path (booleans and names excluded)."""
-    out: dict[str, float] = {}
-
-    def walk(node, prefix):
-        if isinstance(node, dict):
-            for key, value in node.items():
-                walk(value, f"{prefix}{key}.")
-        elif isinstance(node, list):
-            for i, value in enumerate(node):
-                walk(value, f"{prefix}{i}.")
-        elif isinstance(node, (int, float)) and not isinstance(node, bool):
-            out[prefix[:-1]] = float(node)
-
-    walk(config.model_dump(), "")
-    return out
 
 
 @dataclass(frozen=True)

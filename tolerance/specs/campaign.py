@@ -19,6 +19,8 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from tolerance.specs.distributions import (
     Fixed,
+    lower_bound,
+    upper_bound,
     LogNormal,
     Normal,
     Polar,
@@ -29,7 +31,7 @@ from tolerance.specs.distributions import (
     Uniform,
 )
 from tolerance.specs.loading import SpecError, build, parse_override, read_yaml, set_path
-from tolerance.specs.vehicle import Spec, VehicleConfig
+from tolerance.specs.vehicle import Spec, VehicleConfig, field_limits, numeric_fields
 
 __all__ = [
     "SEED_BLOCK", "CampaignSpec", "Correlation", "Fixed", "Gate", "LogNormal", "Normal", "Polar",
@@ -273,9 +275,9 @@ def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> Non
     Table and correlation paths refer to tolerances (checked by CampaignSpec), so they are
     covered by the tolerance check.
     """
-    # batch.py holds the one definition of "numeric field" and of per-vehicle columns; it pulls
-    # in the physics, so it is imported only here.
-    from tolerance.batch import make_batch, numeric_fields
+    # batch.py holds the rule of which fields take per-vehicle values; it pulls in the
+    # physics, so it is imported only here.
+    from tolerance.batch import make_batch
 
     fields = numeric_fields(vehicle)
 
@@ -295,6 +297,37 @@ def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> Non
                 make_batch(vehicle, {field: np.array([fields[field]])})
             except SpecError as exc:
                 raise SpecError(f"`tolerances.{key}`: {exc}") from None
+            if not isinstance(dist, Polar):
+                _check_support(key, dist, field_limits(vehicle, field))
+    _check_inertias(campaign, vehicle)
+
+
+def _check_support(key: str, dist: Any, limits: tuple[float, bool, float, bool]) -> None:
+    """Every value the distribution can take must satisfy the field's own constraints."""
+    low, low_in, high, high_in = limits
+    lo, hi = lower_bound(dist), upper_bound(dist)
+    if lo < low or (lo == low and not low_in) or hi > high or (hi == high and not high_in):
+        allowed = f"{'[' if low_in else '('}{low}, {high}{']' if high_in else ')'}"
+        raise SpecError(
+            f"`tolerances.{key}`: a {dist.dist} can take values in [{lo}, {hi}], outside the field's "
+            f"range {allowed}; use a truncnormal, uniform or lognormal within it"
+        )
+
+
+def _check_inertias(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
+    """I_x < I (and the yaw inertia) for every sampled vehicle (the MassProperties rule)."""
+    def span(path: str) -> tuple[float, float]:
+        dist = campaign.tolerances.get(path)
+        value = numeric_fields(vehicle).get(path)
+        return (lower_bound(dist), upper_bound(dist)) if dist is not None else (value, value)
+
+    roll_high = span("mass.roll_inertia_slug_ft2")[1]
+    for path in ("mass.pitch_inertia_slug_ft2", "mass.yaw_inertia_slug_ft2"):
+        if path in numeric_fields(vehicle) and span(path)[0] <= roll_high:
+            raise SpecError(
+                f"`tolerances`: sampled roll inertia (up to {roll_high}) can reach `{path}` (from {span(path)[0]}); "
+                "p_cr (Eq. 18) needs I > I_x for every vehicle"
+            )
 
 
 def _apply_override(data: dict[str, Any], text: str) -> None:

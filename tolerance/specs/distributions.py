@@ -102,6 +102,15 @@ def lower_bound(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayle
     return -math.inf
 
 
+def upper_bound(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> float:
+    """The largest value the distribution can take (inf when unbounded above)."""
+    if isinstance(dist, Fixed):
+        return dist.value
+    if isinstance(dist, (TruncNormal, Uniform)):
+        return dist.high
+    return math.inf
+
+
 class Polar(Spec):
     """A 2-D offset: y = r cos(angle), z = r sin(angle), with r and angle independent.
 

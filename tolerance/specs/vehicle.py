@@ -8,6 +8,7 @@ re-checks them.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
@@ -147,6 +148,43 @@ class Classifier(Spec):
     supercritical_ratio: float = Field(1.25, gt=1, description="|p|/p_cr at max q above this: supercritical")
     breakout_dwell_s: float = Field(2.0, gt=0, description="time near resonance before loss: breakout")
     rollup_min_rad_s: float = Field(1.0, gt=0, description="|p| gain by max q that counts as a roll-up")
+
+
+def numeric_fields(config: Spec) -> dict[str, float]:
+    """Every numeric leaf of a config by dotted path (booleans and names excluded)."""
+    out: dict[str, float] = {}
+
+    def walk(node, prefix):
+        if isinstance(node, dict):
+            for key, value in node.items():
+                walk(value, f"{prefix}{key}.")
+        elif isinstance(node, list):
+            for i, value in enumerate(node):
+                walk(value, f"{prefix}{i}.")
+        elif isinstance(node, (int, float)) and not isinstance(node, bool):
+            out[prefix[:-1]] = float(node)
+
+    walk(config.model_dump(), "")
+    return out
+
+
+def field_limits(config: Spec, path: str) -> tuple[float, bool, float, bool]:
+    """(low, low_inclusive, high, high_inclusive) of a numeric field, from its constraints."""
+    *parents, name = path.split(".")
+    node = config
+    for key in parents:
+        node = node[int(key)] if isinstance(node, list) else getattr(node, key)
+    low, low_in, high, high_in = -math.inf, True, math.inf, True
+    for rule in type(node).model_fields[name].metadata:  # annotated_types Gt, Ge, Lt, Le
+        if getattr(rule, "gt", None) is not None:
+            low, low_in = rule.gt, False
+        if getattr(rule, "ge", None) is not None:
+            low, low_in = rule.ge, True
+        if getattr(rule, "lt", None) is not None:
+            high, high_in = rule.lt, False
+        if getattr(rule, "le", None) is not None:
+            high, high_in = rule.le, True
+    return low, low_in, high, high_in
 
 
 class VehicleConfig(Spec):
