@@ -68,9 +68,9 @@ def test_overrides_reach_dotted_tolerance_keys_and_set():
 def test_override_adds_and_replaces_whole_rules():
     campaign, _ = load_campaign(
         BASELINE,
-        ["tolerances.mass.mass_slug={dist: normal, mean: 2.7, std: 0.01}", "tolerances.asymmetry.cm0={dist: fixed, value: 1.0e-4}"],
+        ["tolerances.mass.mass_slug={dist: lognormal, median: 2.7, sigma: 0.01}", "tolerances.asymmetry.cm0={dist: fixed, value: 1.0e-4}"],
     )
-    assert campaign.tolerances["mass.mass_slug"].std == 0.01
+    assert campaign.tolerances["mass.mass_slug"].sigma == 0.01
     assert campaign.tolerances["asymmetry.cm0"].dist == "fixed"
     assert "mass.mass_slug" in campaign.perturbed_fields
 
@@ -203,7 +203,7 @@ def test_defaults():
 
 def test_check_against_vehicle():
     vehicle = VehicleConfig.model_validate(yaml.safe_load(REFERENCE.read_text()))
-    tolerances = minimal()["tolerances"] | {"mass.mass_slug": {"dist": "normal", "mean": 2.7, "std": 0.01}}
+    tolerances = minimal()["tolerances"] | {"mass.mass_slug": {"dist": "lognormal", "median": 2.7, "sigma": 0.01}}
     check_against_vehicle(CampaignSpec.model_validate(minimal(tolerances=tolerances)), vehicle)
     with pytest.raises(SpecError, match=r"`tolerances.mass.mass`: `mass.mass` is not a numeric field"):
         check_against_vehicle(CampaignSpec.model_validate(minimal(tolerances={"mass.mass": {"dist": "fixed", "value": 1}})), vehicle)
@@ -253,3 +253,21 @@ def test_correlation_accepted_exactly_when_full_rank(k, rank_deficit, seed):
     else:
         with pytest.raises(ValidationError, match="positive definite"):
             CampaignSpec.model_validate(data)
+
+
+@pytest.mark.parametrize(
+    "rule, field, named",
+    [
+        ("{dist: normal, mean: 2.7, std: 0.01}", "mass.mass_slug", "mass.mass_slug"),  # can go negative
+        ("{dist: uniform, low: -0.01, high: 0.01}", "aero.table.0.cma_per_rad", "aero.table.0.cma_per_rad"),
+        ("{dist: uniform, low: 0.3, high: 2.8}", "mass.roll_inertia_slug_ft2", "mass.pitch_inertia_slug_ft2"),
+    ],
+)
+def test_tolerance_support_must_satisfy_the_field(rule, field, named):
+    with pytest.raises(SpecError, match=named):
+        load_campaign(BASELINE, [f"tolerances.{field}={rule}"])
+
+
+def test_tolerance_inside_the_field_range_is_accepted():
+    campaign, _ = load_campaign(BASELINE, ["tolerances.aero.table.0.cma_per_rad={dist: uniform, low: -0.03, high: -0.01}"])
+    assert "aero.table.0.cma_per_rad" in campaign.perturbed_fields

@@ -19,8 +19,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from tolerance.specs.distributions import (
     Fixed,
-    lower_bound,
-    upper_bound,
+    support,
     LogNormal,
     Normal,
     Polar,
@@ -305,8 +304,8 @@ def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> Non
 def _check_support(key: str, dist: Any, limits: tuple[float, bool, float, bool]) -> None:
     """Every value the distribution can take must satisfy the field's own constraints."""
     low, low_in, high, high_in = limits
-    lo, hi = lower_bound(dist), upper_bound(dist)
-    if lo < low or (lo == low and not low_in) or hi > high or (hi == high and not high_in):
+    lo, lo_taken, hi, hi_taken = support(dist)
+    if lo < low or (lo == low and lo_taken and not low_in) or hi > high or (hi == high and hi_taken and not high_in):
         allowed = f"{'[' if low_in else '('}{low}, {high}{']' if high_in else ')'}"
         raise SpecError(
             f"`tolerances.{key}`: a {dist.dist} can take values in [{lo}, {hi}], outside the field's "
@@ -319,7 +318,7 @@ def _check_inertias(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
     def span(path: str) -> tuple[float, float]:
         dist = campaign.tolerances.get(path)
         value = numeric_fields(vehicle).get(path)
-        return (lower_bound(dist), upper_bound(dist)) if dist is not None else (value, value)
+        return (support(dist)[0], support(dist)[2]) if dist is not None else (value, value)
 
     roll_high = span("mass.roll_inertia_slug_ft2")[1]
     for path in ("mass.pitch_inertia_slug_ft2", "mass.yaw_inertia_slug_ft2"):

@@ -91,24 +91,16 @@ def full_turn() -> Uniform:
     return Uniform(dist="uniform", low=0.0, high=2.0 * math.pi)
 
 
-def lower_bound(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> float:
-    """The smallest value the distribution can take (-inf when unbounded below)."""
+def support(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> tuple[float, bool, float, bool]:
+    """(low, low_attained, high, high_attained): the closure of the values the distribution
+    takes, and whether each end is itself taken (a lognormal never reaches 0)."""
     if isinstance(dist, Fixed):
-        return dist.value
+        return dist.value, True, dist.value, True
     if isinstance(dist, (TruncNormal, Uniform)):
-        return dist.low
+        return dist.low, True, dist.high, True
     if isinstance(dist, (LogNormal, Rayleigh)):
-        return 0.0
-    return -math.inf
-
-
-def upper_bound(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> float:
-    """The largest value the distribution can take (inf when unbounded above)."""
-    if isinstance(dist, Fixed):
-        return dist.value
-    if isinstance(dist, (TruncNormal, Uniform)):
-        return dist.high
-    return math.inf
+        return 0.0, False, math.inf, False
+    return -math.inf, False, math.inf, False
 
 
 class Polar(Spec):
@@ -126,10 +118,10 @@ class Polar(Spec):
     @field_validator("radius")
     @classmethod
     def _not_negative(cls, radius: Any) -> Any:
-        if lower_bound(radius) < 0:
+        if support(radius)[0] < 0:
             raise ValueError(
                 f"a radius must not be negative, and a `{radius.dist}` radius can be "
-                f"(lowest value {lower_bound(radius)}); use rayleigh, lognormal, or bounds >= 0"
+                f"(lowest value {support(radius)[0]}); use rayleigh, lognormal, or bounds >= 0"
             )
         return radius
 
