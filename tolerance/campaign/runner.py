@@ -112,6 +112,9 @@ def run_campaign(
         "design": campaign.design,
         "chunk_size": campaign.chunk_size,
         "gate": campaign.gate.model_dump(),
+        # the resolved inputs, so that reports can re-fly any sample (tolerance.campaign.store.run_inputs)
+        "campaign_spec": campaign.model_dump(mode="json"),
+        "vehicle_spec": vehicle.model_dump(mode="json"),
         "versions": store.dependency_versions(),
         "status": "running",
     }

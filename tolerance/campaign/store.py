@@ -88,6 +88,14 @@ def read_manifest(run_dir: Path) -> dict:
     return manifest
 
 
+def run_inputs(manifest: dict) -> tuple[CampaignSpec, VehicleConfig]:
+    """The campaign and resolved vehicle a run was made from, as its manifest records them."""
+    try:
+        return CampaignSpec.model_validate(manifest["campaign_spec"]), VehicleConfig.model_validate(manifest["vehicle_spec"])
+    except (KeyError, ValueError) as exc:
+        raise SpecError(f"the run's manifest does not hold a usable campaign and vehicle ({exc})") from None
+
+
 def check_chunk(path: Path) -> None:
     try:
         pq.read_metadata(path)
