@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from tolerance.batch import Batch, flight_conditions, make_batch, roll_vehicles
+from tolerance.batch import Batch, flight_conditions, roll_vehicles
 from tolerance.outcome import outcome_table
 from tolerance.physics.observe import RollResult
 from tolerance.physics.roll import RollVehicles, integrate_roll
 from tolerance.physics.trajectory import FlightConditions
-from tolerance.specs.vehicle import VehicleConfig
 from tolerance.physics.trim import (
     critical_roll_rate,
     damping_ratio,
@@ -71,15 +70,3 @@ def simulate(batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:
         }
     )
     return history, outcome_table(one, result).iloc[0]
-
-
-def evaluator(config: VehicleConfig):
-    """outcomes() for batches that vary only fields off the trajectory (the trajectory computed once)."""
-    flight = flight_conditions(make_batch(config), 0.5 * config.numerics.roll_step_s)
-
-    def evaluate(batch: Batch) -> pd.DataFrame:
-        if batch.trajectory_groups[0].size != 1:
-            return outcomes(batch)
-        return outcomes(batch, flight)
-
-    return evaluate

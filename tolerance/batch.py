@@ -74,7 +74,7 @@ def make_batch(config: VehicleConfig, overrides: Mapping[str, np.ndarray] | None
     return Batch(config, columns)
 
 
-def _aero_tables(batch: Batch, rows: np.ndarray) -> AeroTables:
+def aero_tables(batch: Batch, rows: np.ndarray) -> AeroTables:
     table = batch.config.aero.table
     mach = np.array([r.mach for r in table])
     values = {
@@ -107,7 +107,7 @@ def flight_conditions(batch: Batch, step_s: float) -> FlightConditions:
         flight_path_angle_rad=batch["entry.flight_path_angle_deg"][rows] * RAD_PER_DEG,
         mass_slug=batch["mass.mass_slug"][rows],
         area_ft2=batch["mass.reference_area_ft2"][rows],
-        aero=_aero_tables(batch, rows),
+        aero=aero_tables(batch, rows),
         atmosphere=atmosphere_of(batch, rows),
         earth=earth_of(batch),
         step_s=step_s,

@@ -90,10 +90,10 @@ def cmd_simulate(args) -> int:
 
 def cmd_critical(args) -> int:
     from tolerance.critical import critical_asymmetry
-    from tolerance.models import get_model
+    from tolerance.models import evaluator
 
     config = _config(args)
-    found = critical_asymmetry(config, args.plane, get_model(args.model).evaluator(config))
+    found = critical_asymmetry(config, args.plane, evaluator(args.model, config))
     payload = {
         "model": args.model,
         "plane": found.plane,
@@ -161,8 +161,9 @@ def cmd_run(args) -> int:
             f"  P(persistent lock-in) = {lock['p_lockin']:.3g}  ({int(lock['n_lockin'])} vehicles;"
             f" {100 * campaign.gate.confidence:g}% bounds {lock['ci_low']:.3g} .. {lock['ci_high']:.3g})",
             f"  6-DOF agreement: {'not run' if agreement is None else f'{100 * agreement:.1f}%'}",
-            f"  {t['total_s']:.1f} s (sampling {t['sampling_s']:.1f}, physics {t['physics_s']:.1f},"
-            f" writing {t['writing_s']:.1f}, 6-DOF {t['sixdof_s']:.1f} s)",
+            f"  {t['total_s']:.1f} s, {manifest['vehicles_per_s']:,.0f} vehicles/s, peak RSS {manifest['peak_rss_mb']:,.0f} MB"
+            f" (summed over workers: sampling {t['sampling_s']:.1f} s, physics {t['physics_s']:.1f} s,"
+            f" writing {t['writing_s']:.1f} s; aggregation {t['aggregate_s']:.1f} s, 6-DOF {t['sixdof_s']:.1f} s)",
         ],
     )
     return 0

@@ -9,6 +9,7 @@ import numpy as np
 from tolerance import analytical
 from tolerance.batch import make_batch
 from tolerance.critical import Critical, critical_asymmetry
+from tolerance.models import evaluator
 from tolerance.physics.criteria import modified_trim_angle
 from tolerance.specs.vehicle import VehicleConfig
 
@@ -31,9 +32,7 @@ def with_roll_rate(config: VehicleConfig, p0: float) -> VehicleConfig:
 
 
 def criticals(config: VehicleConfig, model: str = "analytical") -> tuple[Critical, Critical]:
-    from tolerance.models import get_model
-
-    evaluate = get_model(model).evaluator(config)
+    evaluate = evaluator(model, config)
     return critical_asymmetry(config, "in", evaluate), critical_asymmetry(config, "out", evaluate)
 
 
@@ -61,7 +60,7 @@ def analytical_rows(config: VehicleConfig) -> list[Row]:
             f"{100 * (halved[1].simulated / outside.simulated - 1):+.4f} %"),
     ]  # fmt: skip
     for p0 in (5.0, 20.0, 30.0, 35.0):
-        c = critical_asymmetry(with_roll_rate(config, p0), "in", analytical.evaluator(with_roll_rate(config, p0)))
+        c = critical_asymmetry(with_roll_rate(config, p0), "in", evaluator("analytical", with_roll_rate(config, p0)))
         rows.append(Row(f"critical in-plane C_n0 at p_i = {p0:g} rad/s", 0.000260, c.simulated, "-",
                         "paper: unchanged for p_i below 41"))  # fmt: skip
     return rows

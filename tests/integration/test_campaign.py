@@ -18,6 +18,7 @@ from tolerance import analytical
 from tolerance.batch import make_batch
 from tolerance.campaign.runner import run_campaign
 from tolerance.cli import main
+from tolerance.models import evaluator
 from tolerance.specs.campaign import SEED_BLOCK, load_campaign
 from tolerance.specs.loading import SpecError
 
@@ -186,7 +187,7 @@ def test_dask_backend_needs_a_reachable_scheduler(reference_run, tmp_path):
 
 def _boundary(reference, lo, hi, is_upper_class, tol=1e-8):
     """Bisection on C_n0 for the switch of a class predicate (false at lo, true at hi)."""
-    evaluate = analytical.evaluator(reference)
+    evaluate = evaluator("analytical", reference)
 
     def pred(x):
         table = evaluate(make_batch(reference, {"asymmetry.cn0": [x]}))

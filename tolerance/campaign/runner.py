@@ -9,6 +9,7 @@ or the order in which chunks finish; a killed run resumes from its finished chun
 from __future__ import annotations
 
 import os
+import resource
 import sys
 import time
 from contextlib import nullcontext
@@ -170,6 +171,8 @@ def run_campaign(
             "sixdof_s": t_sixdof - t_tables,
             "total_s": time.perf_counter() - started,
         },
+        vehicles_per_s=campaign.samples / (time.perf_counter() - started),
+        peak_rss_mb=max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024,
     )
     store.write_json(manifest, run_dir / store.MANIFEST)
     return manifest

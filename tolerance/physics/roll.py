@@ -107,7 +107,7 @@ def _roll_kernel(
         for j in range(m):
             c[:, j] = per_vehicle[:, vs[j]]
             ob[:, j] = obs[:, vs[j]]
-        area, d, roll_inertia, weight, dy, p0 = c[1], c[2], c[4], c[5], c[6], c[9]
+        area, roll_inertia, weight, dy, p0 = c[1], c[4], c[5], c[6], c[9]
         p = p0.copy()
         at = np.empty((3, 4, m))  # sample, (p_cr, mu, alpha_0, beta_0), vehicle
         _conditions(0, g, block_same[b], q, rho, ca, cna, cma, cmq, c, at[0, 0], at[0, 1], at[0, 2], at[0, 3])

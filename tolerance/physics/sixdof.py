@@ -1,0 +1,406 @@
+"""Rigid-body (6-DOF) re-entry of spinning vehicles, the check on the analytical roll program.
+
+Body axes X forward along the centreline, Y right, Z down; the c.g. at (0, dY, dZ) from the
+centreline reference point where the aerodynamic coefficients act. The state of a vehicle,
+shape (13,):
+  x, y, z [ft], vx, vy, vz [ft/s] : c.g. position and velocity in a local inertial frame with
+      its origin on the surface below the entry point, x downrange, z down (the non-rotating
+      spherical earth's centre at (0, 0, R)); air at rest in that frame;
+  e0, e1, e2, e3 : unit attitude quaternion, scalar first, body to inertial;
+  p, q, r [rad/s] : body rates.
+Aerodynamics as in shared/physics.md ("The 6-DOF check"), at the reference point, moved to
+the c.g.; the incidences are the axisymmetric body's (total angle of attack along the
+cross-flow; see _derivative). Fixed-step RK4, the quaternion renormalised after every step.
+Every step is fed to observe.observe_step, the rule of the analytical program, so both are
+judged alike.
+
+The kernel runs one vehicle per thread (prange); everything inside is scalar code on small
+preallocated arrays. Density and speed of sound come from tables on a uniform altitude grid
+(log-density interpolated linearly: exact for the exponential atmosphere).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+from numba import njit, prange
+
+from tolerance.physics.aero import AeroTables
+from tolerance.physics.observe import new_observations, observe_step
+from tolerance.physics.trajectory import Earth
+from tolerance.physics.trim import critical_roll_rate
+
+N_STATE = 13
+# Per-vehicle parameter columns of the kernel's `veh` array.
+MASS, AREA, LENGTH, DY, DZ, CM0, CN0, WEIGHT, P0, J0, JINV0 = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 18
+N_VEH = 27
+# Auxiliary outputs of one derivative evaluation (at the state it was given).
+A_H, A_V, A_MACH, A_Q, A_CMA, A_GN, A_U, A_VB, A_W = range(9)
+N_AUX = 9
+# History columns: time, the state, the auxiliaries, p_cr.
+H_T = 0
+H_STATE = 1
+H_AUX = H_STATE + N_STATE
+H_PCR = H_AUX + N_AUX
+N_HIST = H_PCR + 1
+COEFFICIENTS = ("ca", "cna", "cma", "cmq", "clp")
+
+
+@dataclass(frozen=True)
+class AtmosphereTable:
+    """ln(rho [slug/ft^3]) and speed of sound [ft/s], shape (n_atmospheres, n_grid), at
+    altitudes h0_ft + step_ft * arange(n_grid)."""
+
+    h0_ft: float
+    step_ft: float
+    log_density: np.ndarray
+    sound_speed: np.ndarray
+
+
+def tabulate_atmosphere(atmosphere, n: int, h_lo_ft: float, h_hi_ft: float, step_ft: float = 10.0) -> AtmosphereTable:
+    """Tables of an atmosphere object of tolerance.physics.atmosphere holding n atmospheres
+    (array parameters of shape (n,), or none for the standard atmosphere)."""
+    h = np.arange(h_lo_ft, h_hi_ft + step_ft, step_ft)[:, None]
+    shape = (h.shape[0], n)
+    rho = np.broadcast_to(atmosphere.density(h), shape)
+    sound = np.broadcast_to(atmosphere.speed_of_sound(h), shape)
+    return AtmosphereTable(float(h[0, 0]), float(step_ft), np.ascontiguousarray(np.log(rho).T),
+                           np.ascontiguousarray(sound.T))  # fmt: skip
+
+
+def inertia_tensor(roll, pitch, yaw, product_xy, product_xz) -> np.ndarray:
+    """J about the c.g. in body axes, shape (n, 3, 3), slug ft^2, with the products of inertia
+    I_xy = sum(m x y), I_xz = sum(m x z) (so J_xy = -I_xy); I_yz = 0. Inputs shape (n,)."""
+    roll, pitch, yaw, ixy, ixz = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, dtype=float)) for a in (roll, pitch, yaw, product_xy, product_xz)))
+    zero = np.zeros_like(roll)
+    return np.stack([np.stack([roll, -ixy, -ixz], -1), np.stack([-ixy, pitch, zero], -1),
+                     np.stack([-ixz, zero, yaw], -1)], -2)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RigidVehicles:
+    """n rigid vehicles, all (n,) except inertia (n, 3, 3) slug ft^2 about the c.g.
+
+    mass_slug, area_ft2 (S), length_ft (d), cg_offset_y_ft, cg_offset_z_ft (c.g. from the
+    reference point), cm0, cn0 (body axes), weight_lb (for g_N), p0_rad_s (entry roll rate,
+    for the sign-change rule), atmosphere (row of the AtmosphereTable each flies in).
+    p_cr (Eq. 18) uses the pitch inertia J[1, 1] and the roll inertia J[0, 0], as the
+    analytical program does."""
+
+    mass_slug: np.ndarray
+    inertia: np.ndarray
+    area_ft2: np.ndarray
+    length_ft: np.ndarray
+    cg_offset_y_ft: np.ndarray
+    cg_offset_z_ft: np.ndarray
+    cm0: np.ndarray
+    cn0: np.ndarray
+    weight_lb: np.ndarray
+    p0_rad_s: np.ndarray
+    atmosphere: np.ndarray
+
+    def take(self, index: np.ndarray) -> RigidVehicles:
+        return RigidVehicles(*(np.asarray(getattr(self, f.name))[index] for f in fields(self)))
+
+    def packed(self) -> np.ndarray:
+        """The kernel's (n, N_VEH) parameter array."""
+        scalars = [self.mass_slug, self.area_ft2, self.length_ft, self.cg_offset_y_ft, self.cg_offset_z_ft,
+                   self.cm0, self.cn0, self.weight_lb, self.p0_rad_s]  # fmt: skip
+        n = np.asarray(self.mass_slug).size
+        j = np.broadcast_to(self.inertia, (n, 3, 3))
+        cols = [np.broadcast_to(np.asarray(a, dtype=float), (n,))[:, None] for a in scalars]
+        return np.ascontiguousarray(np.concatenate(cols + [j.reshape(n, 9), np.linalg.inv(j).reshape(n, 9)], axis=1))
+
+
+def _wind_to_body(alpha, beta) -> np.ndarray:
+    """Components in the frame with incidences (alpha, beta) of a vector given in wind axes:
+    maps (1, 0, 0) to (cos a cos b, sin b, sin a cos b). Shape (n, 3, 3)."""
+    ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
+    return np.stack([np.stack([ca * cb, -ca * sb, -sa], -1), np.stack([sb, cb, 0 * sa], -1),
+                     np.stack([sa * cb, -sa * sb, ca], -1)], -2)  # fmt: skip
+
+
+def _about_x(angle) -> np.ndarray:
+    """Components in a frame turned by `angle` about X: v' = (v_x, c v_y + s v_z, -s v_y + c v_z)."""
+    c, s, one, zero = np.cos(angle), np.sin(angle), np.ones_like(angle), np.zeros_like(angle)
+    return np.stack([np.stack([one, zero, zero], -1), np.stack([zero, c, s], -1), np.stack([zero, -s, c], -1)], -2)
+
+
+def _quaternion(r: np.ndarray) -> np.ndarray:
+    """Unit quaternions (n, 4), scalar first, of rotation matrices (n, 3, 3) (Shepperd's method)."""
+    out = np.empty((r.shape[0], 4))
+    for k, m in enumerate(r):
+        tr = np.trace(m)
+        i = int(np.argmax([tr, m[0, 0], m[1, 1], m[2, 2]]))
+        if i == 0:
+            w = np.sqrt(1.0 + tr) * 2.0
+            q = [0.25 * w, (m[2, 1] - m[1, 2]) / w, (m[0, 2] - m[2, 0]) / w, (m[1, 0] - m[0, 1]) / w]
+        elif i == 1:
+            w = np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2.0
+            q = [(m[2, 1] - m[1, 2]) / w, 0.25 * w, (m[0, 1] + m[1, 0]) / w, (m[0, 2] + m[2, 0]) / w]
+        elif i == 2:
+            w = np.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2.0
+            q = [(m[0, 2] - m[2, 0]) / w, (m[0, 1] + m[1, 0]) / w, 0.25 * w, (m[1, 2] + m[2, 1]) / w]
+        else:
+            w = np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2.0
+            q = [(m[1, 0] - m[0, 1]) / w, (m[0, 2] + m[2, 0]) / w, (m[1, 2] + m[2, 1]) / w, 0.25 * w]
+        out[k] = q
+    return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+def initial_state(altitude_ft, velocity_ft_s, gamma_rad, alpha_rad, beta_rad, p, q, r, offset_angle_rad=0.0) -> np.ndarray:
+    """Entry states (n, 13): c.g. velocity of speed V along the flight-path angle gamma, the body
+    turned so that this velocity has incidences alpha = atan(w/u), beta = asin(v/V) in body
+    axes, body rates (p, q, r) rad/s. Inputs (n,) or scalars.
+
+    The bank about the velocity is fixed in the frame of the c.g. offset (turned by
+    offset_angle = atan2(dZ, dY) about X): its wind axes have Y horizontal. Relabelling the
+    body axes by a rotation about X then leaves the physical entry unchanged."""
+    h, v, g, a, b, p, q, r, th = np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(x, dtype=float)) for x in (altitude_ft, velocity_ft_s, gamma_rad, alpha_rad, beta_rad, p, q, r, offset_angle_rad))
+    )  # fmt: skip
+    n = h.size
+    cg, sg, zero = np.cos(g), np.sin(g), np.zeros_like(g)
+    # Inertial to wind axes: x_w along the velocity, y_w horizontal (right), z_w = x_w x y_w.
+    wind = np.stack([np.stack([cg, zero, -sg], -1), np.stack([zero, zero + 1.0, zero], -1), np.stack([sg, zero, cg], -1)], -2)
+    # Incidences in the offset frame: the body velocity direction turned about X.
+    direction = np.einsum("nij,nj->ni", _wind_to_body(a, b), np.tile([1.0, 0.0, 0.0], (n, 1)))
+    d_off = np.einsum("nij,nj->ni", _about_x(th), direction)
+    a_off, b_off = np.arctan2(d_off[:, 2], d_off[:, 0]), np.arcsin(np.clip(d_off[:, 1], -1.0, 1.0))
+    # inertial -> wind -> offset frame -> body
+    to_body = np.einsum("nji,njk,nkl->nil", _about_x(th), _wind_to_body(a_off, b_off), wind)
+    state = np.zeros((n, N_STATE))
+    state[:, 2] = -h
+    state[:, 3], state[:, 5] = v * cg, -v * sg
+    state[:, 6:10] = _quaternion(np.transpose(to_body, (0, 2, 1)))
+    state[:, 10], state[:, 11], state[:, 12] = p, q, r
+    return state
+
+
+@njit(cache=True, error_model="numpy")
+def _lookup(nodes, values, x):
+    """Linear in x, constant beyond the ends: aero.table_lookup's rule for one table row."""
+    n = nodes.size
+    if n == 1 or x <= nodes[0]:
+        return values[0]
+    if x >= nodes[n - 1]:
+        return values[n - 1]
+    i = 0
+    while x >= nodes[i + 1]:
+        i += 1
+    w = (x - nodes[i]) / (nodes[i + 1] - nodes[i])
+    return values[i] * (1.0 - w) + values[i + 1] * w
+
+
+@njit(cache=True, error_model="numpy")
+def _on_grid(table, h0, step, h):
+    """Linear interpolation on a uniform altitude grid, the end intervals extended."""
+    x = (h - h0) / step
+    i = min(max(int(np.floor(x)), 0), table.size - 2)
+    return table[i] + (x - i) * (table[i + 1] - table[i])
+
+
+@njit(cache=True, error_model="numpy")
+def _altitude(s, radius):
+    if radius == 0.0:
+        return -s[2]
+    return np.sqrt(s[0] * s[0] + s[1] * s[1] + (s[2] - radius) ** 2) - radius
+
+
+@njit(cache=True, error_model="numpy")
+def _derivative(s, veh, coef, nodes, log_rho, sound, h0, dh, radius, g0, frozen, ds, aux):
+    """ds = d(state)/dt at state s; aux the flight conditions there. frozen: hold speed and
+    altitude (no gravity, no position change, aerodynamic force normal to the velocity only)."""
+    vx, vy, vz = s[3], s[4], s[5]
+    p, q, r = s[10], s[11], s[12]
+    # Body-to-inertial rotation matrix of the quaternion, normalised: the RK4 stages leave it
+    # off unit length by O(dt^2), and only the normalised form turns exactly with the body axes.
+    norm = np.sqrt(s[6] * s[6] + s[7] * s[7] + s[8] * s[8] + s[9] * s[9])
+    e0, e1, e2, e3 = s[6] / norm, s[7] / norm, s[8] / norm, s[9] / norm
+    r11, r12, r13 = 1.0 - 2.0 * (e2 * e2 + e3 * e3), 2.0 * (e1 * e2 - e0 * e3), 2.0 * (e1 * e3 + e0 * e2)
+    r21, r22, r23 = 2.0 * (e1 * e2 + e0 * e3), 1.0 - 2.0 * (e1 * e1 + e3 * e3), 2.0 * (e2 * e3 - e0 * e1)
+    r31, r32, r33 = 2.0 * (e1 * e3 - e0 * e2), 2.0 * (e2 * e3 + e0 * e1), 1.0 - 2.0 * (e1 * e1 + e2 * e2)
+    dy, dz, d, area = veh[DY], veh[DZ], veh[LENGTH], veh[AREA]
+    # Velocity at the reference point: v_cg + omega x (r_ref - r_cg), r_ref - r_cg = (0, -dY, -dZ).
+    u = r11 * vx + r21 * vy + r31 * vz + r * dy - q * dz
+    v = r12 * vx + r22 * vy + r32 * vz + p * dz
+    w = r13 * vx + r23 * vy + r33 * vz - p * dy
+    speed = np.sqrt(u * u + v * v + w * w)
+    h = _altitude(s, radius)
+    qbar = 0.5 * np.exp(_on_grid(log_rho, h0, dh, h)) * speed * speed
+    mach = speed / _on_grid(sound, h0, dh, h)
+    ca, cna, cma = _lookup(nodes, coef[0], mach), _lookup(nodes, coef[1], mach), _lookup(nodes, coef[2], mach)
+    cmq, clp = _lookup(nodes, coef[3], mach), _lookup(nodes, coef[4], mach)
+    # Incidences of an axisymmetric body: the total angle of attack along the cross-flow
+    # (v, w). Equal to atan(w/u) when v = 0 and to asin(v/V) when w = 0; unlike that pair at
+    # combined incidence (a third-order difference), they turn exactly with the body axes.
+    cross = np.sqrt(v * v + w * w)
+    scale = np.arctan2(cross, u) / cross if cross > 0.0 else 0.0
+    alpha, beta = scale * w, scale * v
+    qs = qbar * area
+    # Forces and moments at the reference point (physics.md, 6-DOF check).
+    fx, fy, fz = -ca * qs, -cna * beta * qs, -cna * alpha * qs
+    rate = d / (2.0 * speed)
+    ml = qs * d * clp * p * rate
+    mm = qs * d * (veh[CM0] + cma * alpha + cmq * q * rate)
+    mn = qs * d * (veh[CN0] - cma * beta + cmq * r * rate)
+    # Moved to the c.g.: L - dY Z + dZ Y (Eq. 21's roll torque), M - dZ X, N + dY X (Eq. 12's -C_A dY).
+    ml += -dy * fz + dz * fy
+    mm -= dz * fx
+    mn += dy * fx
+    # Translation: m a = R F + m g.
+    m = veh[MASS]
+    ax = (r11 * fx + r12 * fy + r13 * fz) / m
+    ay = (r21 * fx + r22 * fy + r23 * fz) / m
+    az = (r31 * fx + r32 * fy + r33 * fz) / m
+    if frozen:
+        vv = vx * vx + vy * vy + vz * vz
+        along = (ax * vx + ay * vy + az * vz) / vv
+        ax, ay, az = ax - along * vx, ay - along * vy, az - along * vz
+        ds[0], ds[1], ds[2] = 0.0, 0.0, 0.0
+    else:
+        if radius == 0.0:
+            az += g0
+        else:
+            cx, cy, cz = s[0], s[1], s[2] - radius
+            dist = np.sqrt(cx * cx + cy * cy + cz * cz)
+            k = -g0 * radius * radius / (dist * dist * dist)  # inverse-square gravity
+            ax, ay, az = ax + k * cx, ay + k * cy, az + k * cz
+        ds[0], ds[1], ds[2] = vx, vy, vz
+    ds[3], ds[4], ds[5] = ax, ay, az
+    # Quaternion kinematics: e_dot = e (x) (0, omega) / 2.
+    e0, e1, e2, e3 = s[6], s[7], s[8], s[9]
+    ds[6] = -0.5 * (e1 * p + e2 * q + e3 * r)
+    ds[7] = 0.5 * (e0 * p + e2 * r - e3 * q)
+    ds[8] = 0.5 * (e0 * q + e3 * p - e1 * r)
+    ds[9] = 0.5 * (e0 * r + e1 * q - e2 * p)
+    # Euler's equations with the full inertia tensor: J omega_dot = M - omega x (J omega).
+    j = J0
+    hx = veh[j] * p + veh[j + 1] * q + veh[j + 2] * r
+    hy = veh[j + 3] * p + veh[j + 4] * q + veh[j + 5] * r
+    hz = veh[j + 6] * p + veh[j + 7] * q + veh[j + 8] * r
+    tx, ty, tz = ml - (q * hz - r * hy), mm - (r * hx - p * hz), mn - (p * hy - q * hx)
+    j = JINV0
+    ds[10] = veh[j] * tx + veh[j + 1] * ty + veh[j + 2] * tz
+    ds[11] = veh[j + 3] * tx + veh[j + 4] * ty + veh[j + 5] * tz
+    ds[12] = veh[j + 6] * tx + veh[j + 7] * ty + veh[j + 8] * tz
+    aux[A_H], aux[A_V], aux[A_MACH], aux[A_Q], aux[A_CMA] = h, speed, mach, qbar, cma
+    aux[A_GN] = np.sqrt(fy * fy + fz * fz) / veh[WEIGHT]  # lateral load factor, g
+    aux[A_U], aux[A_VB], aux[A_W] = u, v, w
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _sixdof_kernel(
+    state0, veh, coef, nodes, atm, log_rho, sound, h0, dh, radius, g0, dt, n_max, end_alt,
+    max_q_step, lock_floor, frozen, stride, obs, last, history,
+):  # fmt: skip
+    keep = history.shape[0] == state0.shape[0]
+    for v in prange(state0.shape[0]):
+        s = state0[v].copy()
+        y = np.empty(N_STATE)
+        k1, k2, k3, k4 = np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE), np.empty(N_STATE)
+        aux, scratch = np.empty(N_AUX), np.empty(N_AUX)
+        pv, cv, lr, ss = veh[v], coef[v], log_rho[atm[v]], sound[atm[v]]
+        ixx, iyy = pv[J0], pv[J0 + 4]
+        args = (pv, cv, nodes, lr, ss, h0, dh, radius, g0, frozen)
+        # This vehicle's column of obs and its last step, local to its thread (no false sharing).
+        ob = np.empty((obs.shape[0], 1))
+        ob[:, 0] = obs[:, v]
+        mq, final = max_q_step[v], 0
+        for k in range(n_max + 1):
+            _derivative(s, *args, k1, aux)
+            pcr = critical_roll_rate(aux[A_CMA], aux[A_Q], pv[AREA], pv[LENGTH], iyy, ixx)
+            observe_step(ob, 0, k, mq, s[10], pv[P0], pcr, aux[A_GN], lock_floor)
+            final = k
+            if keep and k % stride == 0:
+                row = history[v, k // stride]
+                row[H_T] = k * dt
+                row[H_STATE : H_STATE + N_STATE] = s
+                row[H_AUX : H_AUX + N_AUX] = aux
+                row[H_PCR] = pcr
+            if k == n_max:
+                break
+            # Classical RK4.
+            for i in range(N_STATE):
+                y[i] = s[i] + 0.5 * dt * k1[i]
+            _derivative(y, *args, k2, scratch)
+            for i in range(N_STATE):
+                y[i] = s[i] + 0.5 * dt * k2[i]
+            _derivative(y, *args, k3, scratch)
+            for i in range(N_STATE):
+                y[i] = s[i] + dt * k3[i]
+            _derivative(y, *args, k4, scratch)
+            for i in range(N_STATE):
+                y[i] = s[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+            norm = np.sqrt(y[6] * y[6] + y[7] * y[7] + y[8] * y[8] + y[9] * y[9])
+            for i in range(6, 10):
+                y[i] /= norm
+            if _altitude(y, radius) <= end_alt:
+                break
+            s[:] = y
+        obs[:, v] = ob[:, 0]
+        last[v] = final
+
+
+@dataclass(frozen=True)
+class SixDofRun:
+    """obs : observe.py's figures (N_OBS, n), every step; last_step, max_q_step : (n,) the last
+    valid step and the step the figures take as max q (no later than the last);
+    history : (n, n_samples, N_HIST) every `stride` steps (columns H_*), or None."""
+
+    step_s: float
+    stride: int
+    obs: np.ndarray
+    last_step: np.ndarray
+    max_q_step: np.ndarray
+    history: np.ndarray | None
+
+
+def _run(state0, vehicles, aero, atmosphere, earth, step_s, n_max, end_altitude_ft, max_q_step, lock_floor, stride, keep, frozen):
+    n = state0.shape[0]
+    history = np.zeros((n, n_max // stride + 1, N_HIST) if keep else (0, 0, N_HIST))
+    coef = np.ascontiguousarray(np.stack([np.broadcast_to(getattr(aero, c), (n, aero.mach.size)) for c in COEFFICIENTS], 1), dtype=float)
+    obs, last = new_observations(n), np.zeros(n, dtype=np.int64)
+    _sixdof_kernel(
+        np.ascontiguousarray(state0, dtype=float), vehicles.packed(), coef, np.asarray(aero.mach, dtype=float),
+        np.ascontiguousarray(vehicles.atmosphere, dtype=np.int64), atmosphere.log_density, atmosphere.sound_speed,
+        atmosphere.h0_ft, atmosphere.step_ft, earth.radius_ft or 0.0, earth.gravity_ft_s2, step_s, n_max,
+        end_altitude_ft, max_q_step, lock_floor, frozen, stride, obs, last, history,
+    )  # fmt: skip
+    return obs, last, history
+
+
+def integrate_sixdof(
+    state0: np.ndarray,
+    vehicles: RigidVehicles,
+    aero: AeroTables,
+    atmosphere: AtmosphereTable,
+    earth: Earth,
+    step_s: float,
+    max_time_s: float,
+    end_altitude_ft: float,
+    max_q_step: np.ndarray,
+    lock_floor: float,
+    history_stride: int = 0,
+    frozen: bool = False,
+) -> SixDofRun:
+    """Integrate n vehicles from state0 (n, 13) by RK4 with step_s until the altitude falls to
+    end_altitude_ft or max_time_s. aero holds one table row per vehicle; max_q_step (n,) is the
+    step taken as max q by the classifier (a vehicle whose run ends before it is run again with
+    max q at its last step, as the analytical program clips it). history_stride > 0 keeps every
+    that-many-th step. frozen holds speed and altitude (the angular motion at fixed conditions)."""
+    n_max = int(np.floor(max_time_s / step_s + 1e-9))
+    stride, keep = max(int(history_stride), 1), history_stride > 0
+    max_q_step = np.array(max_q_step, dtype=np.int64)
+    common = (atmosphere, earth, step_s, n_max, end_altitude_ft)
+    obs, last, history = _run(state0, vehicles, aero, *common, max_q_step, lock_floor, stride, keep, frozen)
+    short = np.flatnonzero(last < max_q_step)
+    if short.size:
+        max_q_step[short] = last[short]
+        again = _run(state0[short], vehicles.take(short), aero.take(short), *common, max_q_step[short], lock_floor, stride, keep, frozen)
+        obs[:, short] = again[0]
+        if keep:
+            history[short] = again[2]
+    history = history[:, : int(last.max()) // stride + 1] if keep else None
+    return SixDofRun(step_s, stride, obs, last, max_q_step, history)

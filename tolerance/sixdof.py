@@ -1,0 +1,155 @@
+"""The 6-DOF check applied to a batch: the same outcome table and history columns as the
+analytical program (tolerance.analytical), from a rigid-body simulation.
+
+Max q: the classifier needs the max-q step before a run ends, so it is taken from the matching
+point-mass trajectory (the one the analytical program flies, refined between samples by a
+parabola through the three highest), rounded to the 6-DOF step. The 6-DOF's own dynamic
+pressure peaks within 0.05 s of it, even when the induced drag of a large rolling trim lowers
+the peak by 2.5 % (tests/unit/test_sixdof.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from tolerance.batch import Batch, aero_tables, atmosphere_of, earth_of, flight_conditions
+from tolerance.outcome import outcome_table
+from tolerance.physics.aero import AeroTables
+from tolerance.physics import sixdof as six
+from tolerance.physics.observe import RollResult
+from tolerance.physics.trajectory import FlightConditions
+from tolerance.units import RAD_PER_DEG
+
+TABLE_MARGIN_FT = 20000.0  # atmosphere tables reach this far beyond the entry and end altitudes
+
+
+def _atmosphere_index(batch: Batch) -> tuple[np.ndarray, np.ndarray]:
+    """(first vehicle of each distinct atmosphere, atmosphere of each vehicle)."""
+    if batch.config.atmosphere.model == "us1976":
+        return np.zeros(1, dtype=np.int64), np.zeros(batch.n, dtype=np.int64)
+    keys = np.stack([batch["atmosphere.sea_level_density_slug_ft3"], batch["atmosphere.scale_height_ft"]], 1)
+    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    return first, inverse.reshape(-1)
+
+
+def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, six.AtmosphereTable]:
+    """The physics inputs of a batch: entry states (n, 13), vehicles, aero tables (n rows),
+    atmosphere tables."""
+    mass = batch.config.mass
+    first, atm = _atmosphere_index(batch)
+    end = batch.config.numerics.end_altitude_ft
+    table = six.tabulate_atmosphere(atmosphere_of(batch, first), first.size, min(end, 0.0) - TABLE_MARGIN_FT,
+                                    float(batch["entry.altitude_ft"].max()) + TABLE_MARGIN_FT)  # fmt: skip
+    pitch = batch["mass.pitch_inertia_slug_ft2"]
+    yaw = batch["mass.yaw_inertia_slug_ft2"] if mass.yaw_inertia_slug_ft2 is not None else pitch
+    dy, dz = batch["asymmetry.cg_offset_y_ft"], batch["asymmetry.cg_offset_z_ft"]
+    vehicles = six.RigidVehicles(
+        mass_slug=batch["mass.mass_slug"],
+        inertia=six.inertia_tensor(batch["mass.roll_inertia_slug_ft2"], pitch, yaw,
+                                   batch["mass.product_xy_slug_ft2"], batch["mass.product_xz_slug_ft2"]),  # fmt: skip
+        area_ft2=batch["mass.reference_area_ft2"],
+        length_ft=batch["mass.reference_length_ft"],
+        cg_offset_y_ft=dy,
+        cg_offset_z_ft=dz,
+        cm0=batch["asymmetry.cm0"],
+        cn0=batch["asymmetry.cn0"],
+        weight_lb=batch["mass.mass_slug"] * batch.config.earth.gravity_ft_s2,
+        p0_rad_s=batch["entry.roll_rate_rad_s"],
+        atmosphere=atm,
+    )
+    state0 = six.initial_state(
+        batch["entry.altitude_ft"], batch["entry.velocity_ft_s"], batch["entry.flight_path_angle_deg"] * RAD_PER_DEG,
+        batch["entry.alpha_deg"] * RAD_PER_DEG, batch["entry.beta_deg"] * RAD_PER_DEG, batch["entry.roll_rate_rad_s"],
+        batch["entry.pitch_rate_rad_s"], batch["entry.yaw_rate_rad_s"], np.arctan2(dz, dy),
+    )  # fmt: skip
+    return state0, vehicles, aero_tables(batch, np.arange(batch.n)), table
+
+
+def max_q_time(flight: FlightConditions) -> np.ndarray:
+    """Time of maximum dynamic pressure of each trajectory (n_traj,), s: the parabola through
+    the highest sample and its neighbours."""
+    i = flight.max_q_index()
+    rows = np.arange(i.size)
+    lo, hi = np.maximum(i - 1, 0), np.minimum(i + 1, flight.last)
+    q0, q1, q2 = flight.q_psf[rows, lo], flight.q_psf[rows, i], flight.q_psf[rows, hi]
+    curvature = q0 - 2.0 * q1 + q2
+    interior = (lo < i) & (i < hi) & (curvature < 0)
+    shift = np.where(interior, 0.5 * (q0 - q2) / np.where(interior, curvature, 1.0), 0.0)
+    return (i + shift) * flight.step_s
+
+
+def _flight(batch: Batch) -> FlightConditions:
+    return flight_conditions(batch, 0.5 * batch.config.numerics.roll_step_s)
+
+
+def integrate(batch: Batch, history_stride: int = 0, flight: FlightConditions | None = None) -> six.SixDofRun:
+    """The 6-DOF run of a batch; `flight` may be given when already computed for its trajectory groups."""
+    numerics = batch.config.numerics
+    flight = _flight(batch) if flight is None else flight
+    dt = numerics.sixdof_step_s
+    state0, vehicles, aero, table = inputs(batch)
+    return six.integrate_sixdof(
+        state0, vehicles, aero, table, earth_of(batch), dt, numerics.max_time_s, numerics.end_altitude_ft,
+        _max_q_steps(batch, flight, dt), batch.config.classifier.lock_floor, history_stride,
+    )  # fmt: skip
+
+
+def _max_q_steps(batch: Batch, flight: FlightConditions, dt: float) -> np.ndarray:
+    """Max-q step of each vehicle (n,), the point-mass max-q time rounded to the 6-DOF step;
+    where that is the end of the point-mass run, the end of the 6-DOF run (integrate_sixdof
+    clips the step to each run's last)."""
+    steps = np.rint(max_q_time(flight) / dt).astype(np.int64)
+    steps[flight.max_q_index() == flight.last] = np.iinfo(np.int64).max
+    return steps[batch.trajectory_groups[1]]
+
+
+def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> RollResult:
+    """Figures of every vehicle; with keep_history, p at every 6-DOF step (n, n_steps) rad/s
+    (a few MB per vehicle: for single vehicles and small batches)."""
+    out = integrate(batch, 1 if keep_history else 0, flight)
+    history = out.history[:, :, six.H_STATE + 10] if keep_history else None
+    return RollResult.from_observations(out.obs, out.step_s, out.max_q_step, history)
+
+
+def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFrame:
+    """The outcome table of every vehicle (tolerance.outcome.outcome_table, as the analytical model)."""
+    return outcome_table(batch, run(batch, flight=flight))
+
+
+def simulate(batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:
+    """History (see history()) and outcome row of one vehicle of the batch, from one run."""
+    one = batch.take(np.array([index]))
+    flight = _flight(one)
+    out = integrate(one, _roll_stride(one), flight)
+    result = RollResult.from_observations(out.obs, out.step_s, out.max_q_step)
+    return _history_table(one, out.history[0]), outcome_table(one, result).iloc[0]
+
+
+def _roll_stride(batch: Batch) -> int:
+    numerics = batch.config.numerics
+    return max(int(round(numerics.roll_step_s / numerics.sixdof_step_s)), 1)
+
+
+def _history_table(one: Batch, h: np.ndarray) -> pd.DataFrame:
+    angle = float(np.arctan2(one["asymmetry.cg_offset_z_ft"][0], one["asymmetry.cg_offset_y_ft"][0]))
+    c, s = np.cos(angle), np.sin(angle)
+    u, v, w = h[:, six.H_AUX + six.A_U], h[:, six.H_AUX + six.A_VB], h[:, six.H_AUX + six.A_W]
+    v_off, w_off = c * v + s * w, -s * v + c * w
+    speed = h[:, six.H_AUX + six.A_V]
+    p, pcr = h[:, six.H_STATE + 10], h[:, six.H_PCR]
+    return pd.DataFrame(
+        {
+            "t_s": h[:, six.H_T],
+            "h_ft": h[:, six.H_AUX + six.A_H],
+            "v_ft_s": np.linalg.norm(h[:, six.H_STATE + 3 : six.H_STATE + 6], axis=1),
+            "mach": h[:, six.H_AUX + six.A_MACH],
+            "q_psf": h[:, six.H_AUX + six.A_Q],
+            "p_rad_s": p,
+            "p_cr_rad_s": pcr,
+            "lambda": p / pcr,
+            "alpha_t_rad": np.arctan2(w_off, u),
+            "beta_t_rad": np.arcsin(v_off / speed),
+            "g_n": h[:, six.H_AUX + six.A_GN],
+        }
+    )
