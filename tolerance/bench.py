@@ -50,3 +50,35 @@ def bench_analytical(config: VehicleConfig, sizes: list[int], repeats: int = 3, 
         "analytical": rows,
         "analytical_vehicles_per_s": rows[-1]["vehicles_per_s"],
     }
+
+
+def bench_sixdof(config: VehicleConfig, runs: int = 4, repeats: int = 3, seed: int = 1) -> dict:
+    """6-DOF runs per second on one core (the shared point-mass trajectory excluded), and the
+    cost of one 6-DOF run over one analytical run (both on one core, one vehicle)."""
+    from tolerance import sixdof
+
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        batch = make_batch(config, _random_asymmetries(runs, seed))
+        one = batch.take(np.arange(1))
+        flight = flight_conditions(batch, 0.5 * config.numerics.roll_step_s)
+        sixdof.run(batch, flight=flight)
+        analytical.run(one, flight=flight)
+        six_s, ana_s = np.inf, np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            sixdof.run(batch, flight=flight)
+            t1 = time.perf_counter()
+            analytical.run(one, flight=flight)
+            t2 = time.perf_counter()
+            six_s, ana_s = min(six_s, (t1 - t0) / runs), min(ana_s, t2 - t1)
+    finally:
+        numba.set_num_threads(threads)
+    return {
+        "sixdof_step_s": config.numerics.sixdof_step_s,
+        "sixdof_runs_per_s": 1.0 / six_s,
+        "sixdof_ms_per_run": 1e3 * six_s,
+        "analytical_ms_per_run": 1e3 * ana_s,
+        "sixdof_over_analytical": six_s / ana_s,
+    }

@@ -120,7 +120,7 @@ def cmd_critical(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from tolerance.bench import bench_analytical
+    from tolerance.bench import bench_analytical, bench_sixdof
 
     config = _config(args)
     try:
@@ -130,11 +130,19 @@ def cmd_bench(args) -> int:
     if not sizes or min(sizes) < 1:
         raise SpecError(f"--sizes {args.sizes!r}: expected comma-separated whole numbers of vehicles, each at least 1")
     result = bench_analytical(config, sizes)
+    if not args.no_sixdof:
+        result.update(bench_sixdof(config))
     lines = [f"analytical roll program, step {result['roll_step_s']} s, {result['threads']} threads"]
     for row in result["analytical"]:
         lines.append(
             f"  {row['vehicles']:>8} vehicles: trajectory {row['trajectory_s']:.3f} s, roll {row['roll_s']:.3f} s,"
             f" {row['vehicles_per_s']:,.0f} vehicles/s ({row['roll_vehicles_per_s']:,.0f}/s without the trajectory)"
+        )
+    if not args.no_sixdof:
+        lines.append(
+            f"6-DOF, step {result['sixdof_step_s']} s, one core: {result['sixdof_runs_per_s']:.1f} runs/s"
+            f" ({result['sixdof_ms_per_run']:.1f} ms a run; one analytical run {result['analytical_ms_per_run']:.2f} ms,"
+            f" ratio {result['sixdof_over_analytical']:.0f})"
         )
     emit(args, result, lines)
     return 0
@@ -252,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", type=Path, nargs="?", default=Path("configs/reference-1969.yaml"))
     _common(p, config=False)
     p.add_argument("--sizes", default="1,1000,100000", help="comma-separated batch sizes")
+    p.add_argument("--no-sixdof", action="store_true", help="skip the 6-DOF timing")
     p.set_defaults(func=cmd_bench)
     return parser
 
