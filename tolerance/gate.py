@@ -58,12 +58,15 @@ def evaluate(
         raise SpecError(f"{run_dir}/{store.LOCKIN} is missing or corrupt ({exc})") from None
     n, k = int(overall["n"]), int(overall["n_lockin"])
     _, upper = clopper_pearson(k, n, confidence)
-    agreement = manifest.get("sixdof_agreement")
+    shares = manifest.get("sixdof_agreement") or {}
+    # The random share estimates the agreement over the whole campaign; the boundary share is
+    # chosen where the models differ most, so it would always warn.
+    agreement = shares.get("random") if shares.get("random") is not None else shares.get("all")
     warnings = ()
     if agreement is not None and 1 - agreement > max_disagreement:
         warnings = (
             f"warning: the 6-DOF disagrees with the analytical class on {100 * (1 - agreement):.1f}% of its "
-            f"subset (more than {100 * max_disagreement:g}%); see {store.SIXDOF}",
+            f"randomly chosen samples (more than {100 * max_disagreement:g}%); see {store.SIXDOF}",
         )
     return Verdict(upper < threshold, manifest["campaign"], n, k, float(upper), threshold, confidence, agreement, warnings)
 

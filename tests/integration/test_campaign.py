@@ -223,3 +223,17 @@ def test_estimator_matches_probability_integrated_from_class_boundaries(referenc
     overall = pd.read_parquet(tmp_path / "run" / "lockin.parquet").query("table == 'overall'").iloc[0]
     assert overall["ci_low"] <= expected <= overall["ci_high"]
     assert abs(overall["p_lockin"] - expected) < 0.02
+
+
+def test_sixdof_subset_and_gate_warning(tmp_path, capsys):
+    path = write_campaign(tmp_path, samples=SEED_BLOCK, sixdof={"samples": 6, "select": "stratified"})
+    manifest = run(path, tmp_path / "run")
+    table = pd.read_parquet(tmp_path / "run" / "sixdof.parquet")
+    assert len(table) == 6 and (table["selection"] == "random").sum() == 3
+    samples = pd.read_parquet(tmp_path / "run" / "samples.parquet").set_index("sample_id")
+    assert np.array_equal(table["analytical_delta_p_max_q_rad_s"], samples.loc[table["sample_id"], "delta_p_max_q_rad_s"])
+    assert manifest["sixdof_agreement"]["all"] == table["agree"].mean()
+    random_share = manifest["sixdof_agreement"]["random"]
+    main(["gate", str(tmp_path / "run"), "--max-probability", "0.99", "--max-disagreement", "0"])
+    err = capsys.readouterr().err
+    assert ("warning: the 6-DOF disagrees" in err) == (random_share < 1.0)

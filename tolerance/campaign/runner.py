@@ -25,7 +25,7 @@ from tolerance import analytical
 from tolerance.batch import TRAJECTORY_FIELDS, flight_conditions, make_batch
 from tolerance.campaign import store
 from tolerance.campaign.sampling import chunk_ranges, sample_columns
-from tolerance.campaign.subset import compare, select_subset
+from tolerance.campaign.subset import agreement, compare, select_subset
 from tolerance.campaign.tables import probability_tables
 from tolerance.models import get_model
 from tolerance.physics.trajectory import FlightConditions
@@ -178,16 +178,16 @@ def run_campaign(
     return manifest
 
 
-def _sixdof_check(campaign, vehicle, samples: pd.DataFrame, run_dir: Path, jobs: int, backend: str) -> float | None:
-    """Run the 6-DOF on the chosen subset; write sixdof.parquet; return the agreeing share."""
+def _sixdof_check(campaign, vehicle, samples: pd.DataFrame, run_dir: Path, jobs: int, backend: str) -> dict | None:
+    """Run the 6-DOF on the chosen subset; write sixdof.parquet; return the agreeing shares."""
     if campaign.sixdof.samples == 0:
         return None
-    rows = select_subset(samples["lockin_margin"].to_numpy(), campaign.sixdof, campaign.seed)
+    rows, at_random = select_subset(samples["lockin_margin"].to_numpy(), campaign.sixdof, campaign.seed)
     subset = samples.iloc[rows].reset_index(drop=True)
     parts = np.array_split(np.arange(rows.size), max(1, min(jobs, rows.size)) if backend == "loky" else 1)
     threads = 1 if len(parts) > 1 else numba.config.NUMBA_NUM_THREADS
     columns = [{f: subset[f].to_numpy()[part] for f in campaign.perturbed_fields} for part in parts]
     results = Parallel(n_jobs=len(parts))(delayed(run_sixdof)(vehicle, c, threads) for c in columns)
-    table = compare(subset["sample_id"].to_numpy(), subset, pd.concat(results, ignore_index=True))
+    table = compare(subset["sample_id"].to_numpy(), at_random, subset, pd.concat(results, ignore_index=True))
     store.write_parquet(table, run_dir / store.SIXDOF)
-    return float(table["agree"].mean())
+    return agreement(table)

@@ -12,8 +12,9 @@ COMPARED = ("roll_class", "delta_p_max_q_rad_s", "max_load_factor_g", "lockin_ma
 SUBSET_KEY = (2**32 - 1,)
 
 
-def select_subset(margin: np.ndarray, spec: SixDof, seed: int) -> np.ndarray:
-    """Sorted row indices of the 6-DOF subset.
+def select_subset(margin: np.ndarray, spec: SixDof, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Sorted row indices of the 6-DOF subset, and which of them were drawn at random (the
+    rest were chosen for being near the boundary).
 
     random: `spec.samples` rows uniformly without replacement. stratified: a `random_fraction`
     share at random, the rest the rows whose lock-in margin is nearest 1 (the held / not-held
@@ -28,16 +29,26 @@ def select_subset(margin: np.ndarray, spec: SixDof, seed: int) -> np.ndarray:
         distance[chosen] = np.inf
         nearest = np.argsort(distance, kind="stable")[: size - n_random]
         chosen = np.concatenate([chosen, nearest])
-    return np.sort(chosen)
+    order = np.argsort(chosen, kind="stable")
+    return chosen[order], (np.arange(chosen.size) < n_random)[order]
 
 
-def compare(sample_id: np.ndarray, analytical: pd.DataFrame, sixdof: pd.DataFrame) -> pd.DataFrame:
-    """One row per checked sample: the analytical and 6-DOF figures side by side, `agree`
-    when both put the sample in the same roll class."""
-    table = {"sample_id": sample_id}
+def compare(sample_id: np.ndarray, at_random: np.ndarray, analytical: pd.DataFrame, sixdof: pd.DataFrame) -> pd.DataFrame:
+    """One row per checked sample: how it was chosen (`selection`: random or boundary), the
+    analytical and 6-DOF figures side by side, `agree` when both put it in the same class."""
+    table = {"sample_id": sample_id, "selection": np.where(at_random, "random", "boundary")}
     for column in COMPARED:
         table[f"analytical_{column}"] = analytical[column].to_numpy()
         table[f"sixdof_{column}"] = sixdof[column].to_numpy()
     out = pd.DataFrame(table)
     out["agree"] = out["analytical_roll_class"].astype(str).to_numpy() == out["sixdof_roll_class"].astype(str).to_numpy()
     return out
+
+
+def agreement(table: pd.DataFrame) -> dict[str, float | None]:
+    """Share of agreeing classes: overall, in the random share (an estimate for the whole
+    campaign) and in the boundary share (where the models are most likely to differ)."""
+    def share(rows):
+        return float(rows["agree"].mean()) if len(rows) else None
+
+    return {"all": share(table), **{s: share(table[table["selection"] == s]) for s in ("random", "boundary")}}
