@@ -68,7 +68,8 @@ class FlightConditions:
 def _derivatives(h, v, gamma, mass, area, aero, atmosphere, earth):
     rho = atmosphere.density(h)
     q = 0.5 * rho * v * v
-    ca = aero.at("ca", v / atmosphere.speed_of_sound(h))
+    # Constant coefficients need no Mach number (the speed of sound is the costly part here).
+    ca = aero.at("ca", v / atmosphere.speed_of_sound(h)) if aero.mach.size > 1 else aero.ca[:, 0]
     g = earth.gravity(h)
     sin_g, cos_g = np.sin(gamma), np.cos(gamma)
     v_dot = -q * area * ca / mass - g * sin_g
