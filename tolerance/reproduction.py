@@ -75,3 +75,38 @@ def markdown(rows: list[Row]) -> str:
     lines = ["| quantity | paper | ours | unit | note |", "|---|---|---|---|---|"]
     lines += [f"| {r.quantity} | {fmt(r.paper)} | {fmt(r.ours)} | {r.unit} | {r.note} |" for r in rows]
     return "\n".join(lines)
+
+
+CHECK_CASES = ({"asymmetry.cn0": 0.0001, "asymmetry.cm0": 0.0}, {"asymmetry.cn0": 0.0006, "asymmetry.cm0": 0.0},
+               {"asymmetry.cn0": 0.0, "asymmetry.cm0": -0.001}, {"asymmetry.cn0": 0.00029, "asymmetry.cm0": 0.0})  # fmt: skip
+
+
+def model_comparison(config: VehicleConfig) -> str:
+    """Markdown: the two models on the check cases (outcomes at max q), then their critical
+    asymmetries with the 6-DOF's step halved and its initial attitude rates varied."""
+    from tolerance.models import get_model
+
+    lines = ["| C_n0 | C_m0 | model | class | p at max q (rad/s) | max g_N (g) | 6-DOF / analytical p |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for case in CHECK_CASES:
+        batch = make_batch(config, {k: [v] for k, v in case.items()})
+        rows = {name: get_model(name).outcomes(batch).iloc[0] for name in ("analytical", "sixdof")}
+        for name, row in rows.items():
+            ratio = row["p_max_q_rad_s"] / rows["analytical"]["p_max_q_rad_s"]
+            lines.append(f"| {case['asymmetry.cn0']:g} | {case['asymmetry.cm0']:g} | {name} | {row['roll_class']} | "
+                         f"{row['p_max_q_rad_s']:.2f} | {row['max_load_factor_g']:.2f} | {ratio:.3f} |")  # fmt: skip
+    ana = criticals(config)
+    variants = [("6-DOF", config), ("6-DOF, step halved", config.model_copy(update={"numerics": config.numerics.model_copy(
+        update={"sixdof_step_s": config.numerics.sixdof_step_s / 2})}))]  # fmt: skip
+    for r in (0.0, 0.2):
+        variants.append((f"6-DOF, r_i = {r:g} rad/s", config.model_copy(update={"entry": config.entry.model_copy(
+            update={"yaw_rate_rad_s": r})})))  # fmt: skip
+    variants.append(("6-DOF, alpha_i = 0", config.model_copy(update={"entry": config.entry.model_copy(update={"alpha_deg": 0.0})})))
+    lines += ["", "| model | critical in-plane C_n0 | vs analytical | critical out-of-plane C_m0 | vs analytical |",
+              "|---|---|---|---|---|", f"| analytical | {ana[0].simulated:.4e} | | {ana[1].simulated:.4e} | |",
+              "| paper, 6-DOF | 2.900e-04 | +11.5 % | -5.800e-04 | +11.5 % |"]  # fmt: skip
+    for label, cfg in variants:
+        inside, outside = criticals(cfg, "sixdof")
+        lines.append(f"| {label} | {inside.simulated:.4e} | {100 * (inside.simulated / ana[0].simulated - 1):+.1f} % | "
+                     f"{outside.simulated:.4e} | {100 * (outside.simulated / ana[1].simulated - 1):+.1f} % |")  # fmt: skip
+    return "\n".join(lines)
