@@ -22,6 +22,9 @@ from tolerance.physics.trim import (
 )
 
 
+MAX_TRAJECTORIES = 512  # histories of 512 trajectories at the default step: about 45 MB
+
+
 def run(
     batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None
 ) -> tuple[FlightConditions, RollVehicles, RollResult]:
@@ -33,8 +36,14 @@ def run(
 
 
 def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFrame:
-    """The outcome table of every vehicle of the batch (no histories kept)."""
-    return outcome_table(batch, run(batch, flight=flight)[2])
+    """The outcome table of every vehicle of the batch (no histories kept). A batch of many
+    distinct trajectories runs in pieces of MAX_TRAJECTORIES, to bound their memory."""
+    groups = batch.trajectory_groups[1]
+    if flight is not None or groups.max(initial=0) < MAX_TRAJECTORIES:
+        return outcome_table(batch, run(batch, flight=flight)[2])
+    pieces = [np.flatnonzero(groups // MAX_TRAJECTORIES == k) for k in range(groups.max() // MAX_TRAJECTORIES + 1)]
+    table = pd.concat([outcomes(batch.take(rows)) for rows in pieces], ignore_index=True)
+    return table.iloc[np.argsort(np.concatenate(pieces), kind="stable")].reset_index(drop=True)
 
 
 def simulate(batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:

@@ -2,6 +2,7 @@
 an independent adaptive integration of the same equation."""
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -119,3 +120,16 @@ def test_rk4_fourth_order_convergence(reference):
     changes = np.abs(np.diff(values))
     assert np.all((changes[:-1] / changes[1:] > 8.0) & (changes[:-1] / changes[1:] < 32.0))
     assert changes[1] / abs(values[-1]) < 1e-6  # 0.1 s (the default) against 0.05 s
+
+
+def test_many_trajectories_run_in_pieces_with_the_same_results(reference, monkeypatch):
+    """A batch of more distinct trajectories than MAX_TRAJECTORIES gives, per vehicle, what
+    each gives alone (the pieces are reassembled in input order)."""
+    rng = np.random.default_rng(3)
+    n = 9
+    cols = {"mass.mass_slug": rng.uniform(2.5, 2.9, n), "asymmetry.cn0": rng.normal(3e-4, 1e-4, n)}
+    monkeypatch.setattr(analytical, "MAX_TRAJECTORIES", 4)
+    together = analytical.outcomes(make_batch(reference, cols))
+    for i in range(n):
+        alone = analytical.outcomes(make_batch(reference, {k: v[i : i + 1] for k, v in cols.items()}))
+        pd.testing.assert_frame_equal(together.iloc[i : i + 1].reset_index(drop=True), alone)
