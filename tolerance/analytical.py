@@ -21,7 +21,6 @@ from tolerance.physics.trim import (
     rolling_trim_beta,
 )
 
-
 MAX_TRAJECTORIES = 512  # histories of 512 trajectories at the default step: about 45 MB
 
 

@@ -13,34 +13,29 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from tolerance.batch import Batch, aero_tables, atmosphere_of, earth_of, flight_conditions
+from tolerance.batch import (
+    Batch,
+    aero_tables,
+    atmosphere_of,
+    earth_of,
+    flight_conditions,
+)
 from tolerance.outcome import outcome_table
-from tolerance.physics.aero import AeroTables
 from tolerance.physics import sixdof as six
+from tolerance.physics.aero import AeroTables
+from tolerance.physics.atmosphere import AtmosphereTable, tabulate_distinct
 from tolerance.physics.observe import RollResult
-from tolerance.physics.trajectory import FlightConditions
+from tolerance.physics.trajectory import TABLE_MARGIN_FT, FlightConditions
 from tolerance.units import RAD_PER_DEG
 
-TABLE_MARGIN_FT = 20000.0  # atmosphere tables reach this far beyond the entry and end altitudes
 
-
-def _atmosphere_index(batch: Batch) -> tuple[np.ndarray, np.ndarray]:
-    """(first vehicle of each distinct atmosphere, atmosphere of each vehicle)."""
-    if batch.config.atmosphere.model == "us1976":
-        return np.zeros(1, dtype=np.int64), np.zeros(batch.n, dtype=np.int64)
-    keys = np.stack([batch["atmosphere.sea_level_density_slug_ft3"], batch["atmosphere.scale_height_ft"]], 1)
-    _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    return first, inverse.reshape(-1)
-
-
-def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, six.AtmosphereTable]:
+def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, AtmosphereTable]:
     """The physics inputs of a batch: entry states (n, 13), vehicles, aero tables (n rows),
     atmosphere tables."""
     mass = batch.config.mass
-    first, atm = _atmosphere_index(batch)
     end = batch.config.numerics.end_altitude_ft
-    table = six.tabulate_atmosphere(atmosphere_of(batch, first), first.size, min(end, 0.0) - TABLE_MARGIN_FT,
-                                    float(batch["entry.altitude_ft"].max()) + TABLE_MARGIN_FT)  # fmt: skip
+    table, atm = tabulate_distinct(atmosphere_of(batch, np.arange(batch.n)), batch.n, min(end, 0.0) - TABLE_MARGIN_FT,
+                                   float(batch["entry.altitude_ft"].max()) + TABLE_MARGIN_FT)  # fmt: skip
     pitch = batch["mass.pitch_inertia_slug_ft2"]
     yaw = batch["mass.yaw_inertia_slug_ft2"] if mass.yaw_inertia_slug_ft2 is not None else pitch
     dy, dz = batch["asymmetry.cg_offset_y_ft"], batch["asymmetry.cg_offset_z_ft"]

@@ -13,7 +13,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pydantic import ValidationError
 
-from tolerance.specs.campaign import SEED_BLOCK, CampaignSpec, Polar, check_against_vehicle, load_campaign
+from tolerance.specs.campaign import (
+    SEED_BLOCK,
+    CampaignSpec,
+    Polar,
+    check_against_vehicle,
+    load_campaign,
+)
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 

@@ -16,7 +16,12 @@ from scipy.stats import qmc
 
 from tolerance.batch import make_batch
 from tolerance.campaign.sampling import SEED_BLOCK as B
-from tolerance.campaign.sampling import chunk_ranges, sample_columns, uniform_dimensions, uniforms
+from tolerance.campaign.sampling import (
+    chunk_ranges,
+    sample_columns,
+    uniform_dimensions,
+    uniforms,
+)
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.vehicle import VehicleConfig
 

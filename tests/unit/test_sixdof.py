@@ -13,8 +13,13 @@ from tolerance import analytical, sixdof
 from tolerance.batch import earth_of, make_batch
 from tolerance.physics import sixdof as six
 from tolerance.physics import trim
-from tolerance.physics.aero import AeroTables, table_lookup
-from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphere
+from tolerance.physics.aero import AeroTables, lookup_row, table_lookup
+from tolerance.physics.atmosphere import (
+    ExponentialAtmosphere,
+    StandardAtmosphere,
+    on_grid,
+    tabulate_atmosphere,
+)
 from tolerance.physics.trajectory import Earth, point_mass_trajectory
 from tolerance.units import RAD_PER_DEG
 
@@ -61,10 +66,10 @@ def test_atmosphere_tables_match_the_atmosphere_objects(atmosphere):
     """Log-density and sound speed interpolated on the 10-ft grid: within 1e-5 of the functions
     everywhere (the 1976 layer kinks are the worst; 1e-5 in rho moves p_cr by 5e-6), and the
     exponential density exact to rounding."""
-    table = six.tabulate_atmosphere(atmosphere, 1, -5000.0, 450000.0)
+    table = tabulate_atmosphere(atmosphere, 1, -5000.0, 450000.0)
     h = np.random.default_rng(0).uniform(-1000.0, 440000.0, 20000)
-    rho = np.array([np.exp(six._on_grid(table.log_density[0], table.h0_ft, table.step_ft, x)) for x in h])
-    sound = np.array([six._on_grid(table.sound_speed[0], table.h0_ft, table.step_ft, x) for x in h])
+    rho = np.array([np.exp(on_grid(table.log_density[0], table.h0_ft, table.step_ft, x)) for x in h])
+    sound = np.array([on_grid(table.sound_speed[0], table.h0_ft, table.step_ft, x) for x in h])
     exact = np.asarray(atmosphere.density(h[:, None])).reshape(-1)
     assert np.max(np.abs(rho / exact - 1.0)) < (1e-12 if isinstance(atmosphere, ExponentialAtmosphere) else 1e-5)
     assert np.max(np.abs(sound / atmosphere.speed_of_sound(h) - 1.0)) < 1e-5
@@ -75,7 +80,7 @@ def test_atmosphere_tables_match_the_atmosphere_objects(atmosphere):
 def test_compiled_mach_lookup_is_the_aero_table_rule(mach):
     nodes = np.array([2.0, 5.0, 20.0])
     values = np.array([[0.3, -0.1, 0.7]])
-    assert six._lookup(nodes, values[0], mach) == pytest.approx(table_lookup(nodes, values, np.array([mach]))[0], abs=1e-15)
+    assert lookup_row(nodes, values[0], mach) == pytest.approx(table_lookup(nodes, values, np.array([mach]))[0], abs=1e-15)
 
 
 @settings(max_examples=50, deadline=None)

@@ -12,7 +12,11 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from tolerance.campaign.sampling import sample_columns
-from tolerance.campaign.tables import clopper_pearson, probability_tables, required_samples
+from tolerance.campaign.tables import (
+    clopper_pearson,
+    probability_tables,
+    required_samples,
+)
 from tolerance.physics.classify import CLASSES
 from tolerance.specs.campaign import CampaignSpec
 

@@ -39,7 +39,15 @@ from scipy import special, stats
 from scipy.stats import qmc
 
 from tolerance.specs.campaign import SAMPLE_ID, SEED_BLOCK, CampaignSpec
-from tolerance.specs.distributions import Fixed, LogNormal, Normal, Polar, Rayleigh, TruncNormal, Uniform
+from tolerance.specs.distributions import (
+    Fixed,
+    LogNormal,
+    Normal,
+    Polar,
+    Rayleigh,
+    TruncNormal,
+    Uniform,
+)
 
 __all__ = ["SEED_BLOCK", "block_generator", "chunk_ranges", "inverse_cdf", "sample_columns",
            "uniform_dimensions", "uniforms"]  # fmt: skip

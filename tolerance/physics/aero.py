@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 
 def table_lookup(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -21,6 +22,21 @@ def table_lookup(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.nda
     i = np.clip(np.searchsorted(nodes, x, side="right") - 1, 0, len(nodes) - 2)
     w = np.clip((x - nodes[i]) / (nodes[i + 1] - nodes[i]), 0.0, 1.0)
     return values[rows, i] * (1.0 - w) + values[rows, i + 1] * w
+
+
+@njit(cache=True, error_model="numpy")
+def lookup_row(nodes, values, x):
+    """Linear in x, constant beyond the ends: aero.table_lookup's rule for one table row."""
+    n = nodes.size
+    if n == 1 or x <= nodes[0]:
+        return values[0]
+    if x >= nodes[n - 1]:
+        return values[n - 1]
+    i = 0
+    while x >= nodes[i + 1]:
+        i += 1
+    w = (x - nodes[i]) / (nodes[i + 1] - nodes[i])
+    return values[i] * (1.0 - w) + values[i + 1] * w
 
 
 @dataclass(frozen=True)

@@ -6,9 +6,10 @@ and 1/ft.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
+from numba import njit
 
 from tolerance.units import FT_PER_M, M_PER_FT, SLUG_FT3_PER_KG_M3
 
@@ -106,3 +107,44 @@ class StandardAtmosphere:
 
 
 Atmosphere = ExponentialAtmosphere | StandardAtmosphere
+
+
+@dataclass(frozen=True)
+class AtmosphereTable:
+    """ln(rho [slug/ft^3]) and speed of sound [ft/s], shape (n_atmospheres, n_grid), at
+    altitudes h0_ft + step_ft * arange(n_grid)."""
+
+    h0_ft: float
+    step_ft: float
+    log_density: np.ndarray
+    sound_speed: np.ndarray
+
+
+def tabulate_atmosphere(atmosphere, n: int, h_lo_ft: float, h_hi_ft: float, step_ft: float = 10.0) -> AtmosphereTable:
+    """Tables of an atmosphere object of tolerance.physics.atmosphere holding n atmospheres
+    (array parameters of shape (n,), or none for the standard atmosphere)."""
+    h = np.arange(h_lo_ft, h_hi_ft + step_ft, step_ft)[:, None]
+    shape = (h.shape[0], n)
+    rho = np.broadcast_to(atmosphere.density(h), shape)
+    sound = np.broadcast_to(atmosphere.speed_of_sound(h), shape)
+    return AtmosphereTable(float(h[0, 0]), float(step_ft), np.ascontiguousarray(np.log(rho).T),
+                           np.ascontiguousarray(sound.T))  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def on_grid(table, h0, step, h):
+    """Linear interpolation on a uniform altitude grid, the end intervals extended."""
+    x = (h - h0) / step
+    i = min(max(int(np.floor(x)), 0), table.size - 2)
+    return table[i] + (x - i) * (table[i + 1] - table[i])
+
+
+def tabulate_distinct(atmosphere, n: int, h_lo_ft: float, h_hi_ft: float) -> tuple[AtmosphereTable, np.ndarray]:
+    """Tables of the distinct atmospheres among n (an atmosphere whose parameters are scalars
+    or arrays of shape (n,)), and the table row of each of the n, shape (n,)."""
+    params = [np.broadcast_to(np.asarray(getattr(atmosphere, f.name), dtype=float), (n,)) for f in fields(atmosphere)]
+    if not params:
+        return tabulate_atmosphere(atmosphere, 1, h_lo_ft, h_hi_ft), np.zeros(n, dtype=np.int64)
+    _, first, index = np.unique(np.stack(params, axis=1), axis=0, return_index=True, return_inverse=True)
+    distinct = replace(atmosphere, **{f.name: p[first] for f, p in zip(fields(atmosphere), params)})
+    return tabulate_atmosphere(distinct, first.size, h_lo_ft, h_hi_ft), index.reshape(-1)

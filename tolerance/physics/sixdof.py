@@ -26,7 +26,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit, prange
 
-from tolerance.physics.aero import AeroTables
+from tolerance.physics.aero import AeroTables, lookup_row
+from tolerance.physics.atmosphere import AtmosphereTable, on_grid
 from tolerance.physics.observe import new_observations, observe_step
 from tolerance.physics.trajectory import Earth
 from tolerance.physics.trim import critical_roll_rate
@@ -45,28 +46,6 @@ H_AUX = H_STATE + N_STATE
 H_PCR = H_AUX + N_AUX
 N_HIST = H_PCR + 1
 COEFFICIENTS = ("ca", "cna", "cma", "cmq", "clp")
-
-
-@dataclass(frozen=True)
-class AtmosphereTable:
-    """ln(rho [slug/ft^3]) and speed of sound [ft/s], shape (n_atmospheres, n_grid), at
-    altitudes h0_ft + step_ft * arange(n_grid)."""
-
-    h0_ft: float
-    step_ft: float
-    log_density: np.ndarray
-    sound_speed: np.ndarray
-
-
-def tabulate_atmosphere(atmosphere, n: int, h_lo_ft: float, h_hi_ft: float, step_ft: float = 10.0) -> AtmosphereTable:
-    """Tables of an atmosphere object of tolerance.physics.atmosphere holding n atmospheres
-    (array parameters of shape (n,), or none for the standard atmosphere)."""
-    h = np.arange(h_lo_ft, h_hi_ft + step_ft, step_ft)[:, None]
-    shape = (h.shape[0], n)
-    rho = np.broadcast_to(atmosphere.density(h), shape)
-    sound = np.broadcast_to(atmosphere.speed_of_sound(h), shape)
-    return AtmosphereTable(float(h[0, 0]), float(step_ft), np.ascontiguousarray(np.log(rho).T),
-                           np.ascontiguousarray(sound.T))  # fmt: skip
 
 
 def inertia_tensor(roll, pitch, yaw, product_xy, product_xz) -> np.ndarray:
@@ -179,29 +158,6 @@ def initial_state(altitude_ft, velocity_ft_s, gamma_rad, alpha_rad, beta_rad, p,
 
 
 @njit(cache=True, error_model="numpy")
-def _lookup(nodes, values, x):
-    """Linear in x, constant beyond the ends: aero.table_lookup's rule for one table row."""
-    n = nodes.size
-    if n == 1 or x <= nodes[0]:
-        return values[0]
-    if x >= nodes[n - 1]:
-        return values[n - 1]
-    i = 0
-    while x >= nodes[i + 1]:
-        i += 1
-    w = (x - nodes[i]) / (nodes[i + 1] - nodes[i])
-    return values[i] * (1.0 - w) + values[i + 1] * w
-
-
-@njit(cache=True, error_model="numpy")
-def _on_grid(table, h0, step, h):
-    """Linear interpolation on a uniform altitude grid, the end intervals extended."""
-    x = (h - h0) / step
-    i = min(max(int(np.floor(x)), 0), table.size - 2)
-    return table[i] + (x - i) * (table[i + 1] - table[i])
-
-
-@njit(cache=True, error_model="numpy")
 def _altitude(s, radius):
     if radius == 0.0:
         return -s[2]
@@ -228,10 +184,10 @@ def _derivative(s, veh, coef, nodes, log_rho, sound, h0, dh, radius, g0, frozen,
     w = r13 * vx + r23 * vy + r33 * vz - p * dy
     speed = np.sqrt(u * u + v * v + w * w)
     h = _altitude(s, radius)
-    qbar = 0.5 * np.exp(_on_grid(log_rho, h0, dh, h)) * speed * speed
-    mach = speed / _on_grid(sound, h0, dh, h)
-    ca, cna, cma = _lookup(nodes, coef[0], mach), _lookup(nodes, coef[1], mach), _lookup(nodes, coef[2], mach)
-    cmq, clp = _lookup(nodes, coef[3], mach), _lookup(nodes, coef[4], mach)
+    qbar = 0.5 * np.exp(on_grid(log_rho, h0, dh, h)) * speed * speed
+    mach = speed / on_grid(sound, h0, dh, h)
+    ca, cna, cma = lookup_row(nodes, coef[0], mach), lookup_row(nodes, coef[1], mach), lookup_row(nodes, coef[2], mach)
+    cmq, clp = lookup_row(nodes, coef[3], mach), lookup_row(nodes, coef[4], mach)
     # Incidences of an axisymmetric body: the total angle of attack along the cross-flow
     # (v, w). Equal to atan(w/u) when v = 0 and to asin(v/V) when w = 0; unlike that pair at
     # combined incidence (a third-order difference), they turn exactly with the body axes.

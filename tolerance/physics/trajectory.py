@@ -2,7 +2,8 @@
 
 Drag is the axial force C_A q S (small incidence); no lift. Flat earth with constant g, or a
 non-rotating spherical earth with inverse-square gravity. All trajectories of a batch are
-integrated together by fixed-step RK4 on one time grid; each stops at the end altitude.
+integrated together by fixed-step RK4 on one time grid (a compiled kernel, one trajectory per
+thread); each stops at the end altitude.
 """
 
 from __future__ import annotations
@@ -10,28 +11,19 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit, prange
 
-from tolerance.physics.aero import AeroTables
-from tolerance.physics.atmosphere import Atmosphere
+from tolerance.physics.aero import AeroTables, lookup_row
+from tolerance.physics.atmosphere import Atmosphere, on_grid, tabulate_distinct
 
 
 @dataclass(frozen=True)
 class Earth:
-    """gravity_ft_s2 at the surface; radius_ft None for the flat earth (constant g)."""
+    """gravity_ft_s2 at the surface; radius_ft None for the flat earth (constant g), else
+    inverse-square gravity g0 (R / (R + h))^2 of a non-rotating sphere."""
 
     gravity_ft_s2: float
     radius_ft: float | None = None
-
-    def gravity(self, h_ft: np.ndarray) -> np.ndarray:
-        if self.radius_ft is None:
-            return np.full_like(h_ft, self.gravity_ft_s2)
-        return self.gravity_ft_s2 * (self.radius_ft / (self.radius_ft + h_ft)) ** 2
-
-    def centripetal(self, h_ft: np.ndarray) -> np.ndarray:
-        """1 / r, the curvature term of the flight-path equation (0 on the flat earth)."""
-        if self.radius_ft is None:
-            return np.zeros_like(h_ft)
-        return 1.0 / (self.radius_ft + h_ft)
 
 
 @dataclass(frozen=True)
@@ -65,17 +57,45 @@ class FlightConditions:
         return np.argmax(np.where(valid, self.q_psf, -np.inf), axis=1)
 
 
-def _derivatives(h, v, gamma, mass, area, aero, atmosphere, earth):
-    rho = atmosphere.density(h)
-    q = 0.5 * rho * v * v
-    # Constant coefficients need no Mach number (the speed of sound is the costly part here).
-    ca = aero.at("ca", v / atmosphere.speed_of_sound(h)) if aero.mach.size > 1 else aero.ca[:, 0]
-    g = earth.gravity(h)
+TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far beyond the entry and end altitudes
+
+
+@njit(cache=True, error_model="numpy")
+def _rates(h, v, gamma, mass, area, nodes, ca, log_rho, sound, h0, dh, radius, g0):
+    """(dh/dt, dV/dt, dgamma/dt) of a ballistic point mass; radius 0: the flat earth."""
+    q = 0.5 * np.exp(on_grid(log_rho, h0, dh, h)) * v * v
+    drag = q * area * lookup_row(nodes, ca, v / on_grid(sound, h0, dh, h)) / mass
+    g = g0 if radius == 0.0 else g0 * (radius / (radius + h)) ** 2
+    curvature = 0.0 if radius == 0.0 else 1.0 / (radius + h)  # 1 / r of the flight-path equation
     sin_g, cos_g = np.sin(gamma), np.cos(gamma)
-    v_dot = -q * area * ca / mass - g * sin_g
-    gamma_dot = (v * earth.centripetal(h) - g / v) * cos_g
-    h_dot = v * sin_g
-    return h_dot, v_dot, gamma_dot
+    return v * sin_g, -drag - g * sin_g, (v * curvature - g / v) * cos_g
+
+
+@njit(parallel=True, cache=True, error_model="numpy")
+def _kernel(h0, v0, gamma0, mass, area, nodes, ca, atm, log_rho, sound, t_h0, t_dh, radius, g0, step, end, out, last):
+    """RK4 of each trajectory into out[j, k] = (h, V, gamma, rho, sound speed); a finished
+    trajectory is frozen at its last valid state, whose index goes into last[j]."""
+    for j in prange(h0.size):
+        lr, ss, cj = log_rho[atm[j]], sound[atm[j]], ca[j]
+        args = (mass[j], area[j], nodes, cj, lr, ss, t_h0, t_dh, radius, g0)
+        h, v, g = h0[j], v0[j], gamma0[j]
+        alive = h > end
+        for k in range(out.shape[1]):
+            if k > 0 and alive:
+                a1, b1, c1 = _rates(h, v, g, *args)
+                a2, b2, c2 = _rates(h + 0.5 * step * a1, v + 0.5 * step * b1, g + 0.5 * step * c1, *args)
+                a3, b3, c3 = _rates(h + 0.5 * step * a2, v + 0.5 * step * b2, g + 0.5 * step * c2, *args)
+                a4, b4, c4 = _rates(h + step * a3, v + step * b3, g + step * c3, *args)
+                new_h = h + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+                alive = new_h > end
+                if alive:
+                    v += step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                    g += step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4)
+                    h = new_h
+                    last[j] = k
+            out[j, k, 0], out[j, k, 1], out[j, k, 2] = h, v, g
+            out[j, k, 3] = np.exp(on_grid(lr, t_h0, t_dh, h))
+            out[j, k, 4] = on_grid(ss, t_h0, t_dh, h)
 
 
 def point_mass_trajectory(
@@ -91,43 +111,30 @@ def point_mass_trajectory(
     max_time_s: float,
     end_altitude_ft: float,
 ) -> FlightConditions:
-    """Integrate n_traj point-mass entries (all inputs shape (n_traj,)) by RK4 with `step_s`."""
-    h = np.array(altitude_ft, dtype=float)
-    v = np.array(velocity_ft_s, dtype=float)
-    gamma = np.array(flight_path_angle_rad, dtype=float)
-    n_max = int(np.floor(max_time_s / step_s + 1e-9))
-    rows = [(h.copy(), v.copy(), gamma.copy())]
-    alive = h > end_altitude_ft
-    last = np.zeros(h.shape, dtype=np.int64)
-    args = (mass_slug, area_ft2, aero, atmosphere, earth)
-    for k in range(1, n_max + 1):
-        if not alive.any():
-            break
-        k1 = _derivatives(h, v, gamma, *args)
-        k2 = _derivatives(*(x + 0.5 * step_s * dx for x, dx in zip((h, v, gamma), k1)), *args)
-        k3 = _derivatives(*(x + 0.5 * step_s * dx for x, dx in zip((h, v, gamma), k2)), *args)
-        k4 = _derivatives(*(x + step_s * dx for x, dx in zip((h, v, gamma), k3)), *args)
-        new = [
-            x + step_s / 6.0 * (a + 2.0 * b + 2.0 * c + e)
-            for x, a, b, c, e in zip((h, v, gamma), k1, k2, k3, k4)
-        ]
-        alive = alive & (new[0] > end_altitude_ft)
-        # A finished trajectory is frozen at its last valid state.
-        h, v, gamma = (np.where(alive, n, o) for n, o in zip(new, (h, v, gamma)))
-        last = np.where(alive, k, last)
-        rows.append((h, v, gamma))
-    # Histories time-major (n_samples, n_traj) so per-trajectory parameters broadcast.
-    h_hist, v_hist, g_hist = (np.stack([r[i] for r in rows], axis=0) for i in range(3))
-    rho = atmosphere.density(h_hist)
-    mach = (v_hist / atmosphere.speed_of_sound(h_hist)).T
+    """Integrate n_traj point-mass entries (all inputs shape (n_traj,); the atmosphere's
+    parameters scalars or (n_traj,)) by RK4 with `step_s`, compiled, one trajectory per thread.
+    Density and speed of sound come from tables of each distinct atmosphere every 10 ft."""
+    h0 = np.ascontiguousarray(altitude_ft, dtype=float)
+    n = h0.size
+    table, index = tabulate_distinct(atmosphere, n, min(end_altitude_ft, 0.0) - TABLE_MARGIN_FT,
+                                     float(h0.max()) + TABLE_MARGIN_FT)  # fmt: skip
+    out = np.empty((n, int(np.floor(max_time_s / step_s + 1e-9)) + 1, 5))
+    last = np.zeros(n, dtype=np.int64)
+    per_traj = [np.ascontiguousarray(np.broadcast_to(x, (n,)), dtype=float)
+                for x in (velocity_ft_s, flight_path_angle_rad, mass_slug, area_ft2)]  # fmt: skip
+    _kernel(h0, *per_traj, aero.mach, np.ascontiguousarray(aero.ca), index, table.log_density, table.sound_speed,
+            table.h0_ft, table.step_ft, earth.radius_ft or 0.0, earth.gravity_ft_s2, step_s, end_altitude_ft, out, last)  # fmt: skip
+    out = out[:, : int(last.max()) + 1]
+    h, v, rho = out[..., 0], out[..., 1], out[..., 3]
+    mach = v / out[..., 4]
     return FlightConditions(
         step_s=step_s,
-        h_ft=h_hist.T.copy(),
-        v_ft_s=v_hist.T.copy(),
-        gamma_rad=g_hist.T.copy(),
-        rho_slug_ft3=rho.T.copy(),
-        q_psf=(0.5 * rho * v_hist * v_hist).T.copy(),
-        mach=mach.copy(),
+        h_ft=h,
+        v_ft_s=v,
+        gamma_rad=out[..., 2],
+        rho_slug_ft3=rho,
+        q_psf=0.5 * rho * v * v,
+        mach=mach,
         **{name: aero.at(name, mach) for name in ("ca", "cna", "cma", "cmq", "clp")},
         last=last,
     )

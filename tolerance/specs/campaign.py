@@ -19,7 +19,6 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from tolerance.specs.distributions import (
     Fixed,
-    support,
     LogNormal,
     Normal,
     Polar,
@@ -28,8 +27,15 @@ from tolerance.specs.distributions import (
     Tolerance,
     TruncNormal,
     Uniform,
+    support,
 )
-from tolerance.specs.loading import SpecError, build, parse_override, read_yaml, set_path
+from tolerance.specs.loading import (
+    SpecError,
+    build,
+    parse_override,
+    read_yaml,
+    set_path,
+)
 from tolerance.specs.vehicle import Spec, VehicleConfig, field_limits, numeric_fields
 
 __all__ = [

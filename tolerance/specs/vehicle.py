@@ -16,7 +16,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 from tolerance.units import FT_PER_M
 
 
-
 class Spec(BaseModel):
     """Base of every spec: unknown fields and NaN/inf are errors."""
 
