@@ -237,3 +237,12 @@ def test_sixdof_subset_and_gate_warning(tmp_path, capsys):
     main(["gate", str(tmp_path / "run"), "--max-probability", "0.99", "--max-disagreement", "0"])
     err = capsys.readouterr().err
     assert ("warning: the 6-DOF disagrees" in err) == (random_share < 1.0)
+
+
+def test_schema_command(capsys):
+    assert main(["schema"]) == 0
+    schemas = json.loads(capsys.readouterr().out)
+    assert set(schemas) == {"campaign", "vehicle"}
+    assert "tolerances" in schemas["campaign"]["properties"] and "asymmetry" in schemas["vehicle"]["properties"]
+    assert main(["schema", "vehicle", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["title"] == "VehicleConfig"
