@@ -52,3 +52,24 @@ def test_offset_along_z_gives_the_same_critical_magnitudes(reference, found):
     inside, outside = criticals(turned)
     assert inside.simulated == pytest.approx(found[0].simulated, rel=1e-3)
     assert outside.simulated == pytest.approx(found[1].simulated, rel=1e-3)
+
+
+def test_mach_dependent_criterion_uses_the_coefficients_at_max_q():
+    """The illustrative Mach-table vehicle: Eq. 31 is evaluated with the table at the Mach
+    number of max q, and lands within 15 % of the program's critical C_n0 (the paper's rule)."""
+    from tolerance.critical import criterion_at_max_q
+    from tolerance.physics.aero import table_lookup
+    from tolerance.specs import VehicleConfig, load
+
+    from ..conftest import CONFIGS
+
+    config = load(VehicleConfig, CONFIGS / "reference-1969-mach.yaml", ["asymmetry.cn0=0"])
+    crit = criterion_at_max_q(config)
+    history, _ = analytical.simulate(make_batch(config))
+    mach = history["mach"].iloc[int(round(crit["t_max_q_s"] / config.numerics.roll_step_s))]
+    nodes = np.array([row.mach for row in config.aero.table])
+    cma = np.array([[row.cma_per_rad for row in config.aero.table]])
+    assert crit["cma_max_q"] == pytest.approx(table_lookup(nodes, cma, np.array([mach]))[0], rel=1e-3)
+    assert crit["cma_max_q"] != config.aero.table[-1].cma_per_rad
+    inside, _ = criticals(config)
+    assert inside.criterion == pytest.approx(inside.simulated, rel=0.15)
