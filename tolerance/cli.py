@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -200,10 +201,31 @@ def cmd_schema(args) -> int:
     return 0
 
 
-def _common(p: argparse.ArgumentParser, config: bool = True) -> None:
+def cmd_report(args) -> int:
+    from tolerance.report.build import build_report
+
+    result = build_report(args.run_dir, Path(args.out) if args.out else None)
+    emit(args, result, [f"{result['campaign']}: report -> {result['out']}/index.html"
+                        f" ({len(result['files'])} files, {result['timings_s']['total_s']:.1f} s)", f"  {result['verdict']}"])  # fmt: skip
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from tolerance.report.paper import make_paper
+
+    reference, mach = (load(VehicleConfig, path, args.set or []) for path in (args.config, args.mach_config))
+    result = make_paper(reference, mach, Path(args.out), quick=args.quick, sixdof=not args.no_sixdof)
+    emit(args, result, [f"paper figures -> {result['out']}/index.html ({len(result['figures'])} figures,"
+                        f" {result['seconds']:.1f} s)", *(f"  {n}" for n in result["notes"])])  # fmt: skip
+    return 0
+
+
+def _common(p: argparse.ArgumentParser, config: bool = True, settable: bool = True) -> None:
+    """The config argument, --set (for commands that read a config) and --json."""
     if config:
         p.add_argument("config", type=Path, help="vehicle config (YAML)")
-    p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field (repeatable)")
+    if settable:
+        p.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -246,7 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("gate", help="CI gate: exit 0 when the lock-in probability bound is below the threshold, 1 if not")
     p.add_argument("run_dir", type=Path)
-    _common(p, config=False)
+    _common(p, config=False, settable=False)
     p.add_argument("--max-probability", type=float, help="threshold (default: the campaign's gate)")
     p.add_argument("--confidence", type=float, help="confidence of the upper bound (default: the campaign's)")
     p.add_argument("--max-disagreement", type=float, default=0.1, help="warn above this 6-DOF disagreement share")
@@ -255,7 +277,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("schema", help="JSON Schema of the campaign and vehicle files (for editors)")
     p.add_argument("which", nargs="?", choices=["campaign", "vehicle", "both"], default="both")
-    _common(p, config=False)
+    _common(p, config=False, settable=False)
     p.set_defaults(func=cmd_schema)
 
     p = sub.add_parser("bench", help="vehicles per second of batched analytical runs")
@@ -264,6 +286,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sizes", default="1,1000,100000", help="comma-separated batch sizes")
     p.add_argument("--no-sixdof", action="store_true", help="skip the 6-DOF timing")
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser("report", help="HTML report (index.html + PNGs) of a finished campaign run")
+    p.add_argument("run_dir", type=Path)
+    _common(p, config=False, settable=False)
+    p.add_argument("--out", help="report folder (default RUN_DIR/report)")
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("paper", help="remake the 1969 paper's figures for the reference vehicle, beside its statements")
+    _common(p, config=False)
+    p.add_argument("--out", default="reports/paper-1969", help="folder (default reports/paper-1969)")
+    p.add_argument("--config", type=Path, default=Path("configs/reference-1969.yaml"), help="the reference vehicle")
+    p.add_argument("--mach-config", type=Path, default=Path("configs/reference-1969-mach.yaml"),
+                   help="the vehicle with Mach-dependent coefficients (Fig. 2)")  # fmt: skip
+    p.add_argument("--quick", action="store_true", help="coarse sweeps and fewer searches (for tests)")
+    p.add_argument("--no-sixdof", action="store_true", help="leave out the 6-DOF curves and Fig. 5")
+    p.set_defaults(func=cmd_paper)
     return parser
 
 
@@ -274,6 +312,9 @@ def main(argv: list[str] | None = None) -> int:
     except SpecError as exc:
         print(f"tolerance {args.command}: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except BrokenPipeError:  # output piped into `head` and the like: stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

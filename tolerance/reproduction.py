@@ -14,6 +14,11 @@ from tolerance.physics.criteria import modified_trim_angle
 from tolerance.specs.vehicle import VehicleConfig
 
 
+# The paper's stated numbers (shared/physics.md, "The paper's numbers").
+PAPER = {"t_max_q_s": 35.0, "p_cr_rad_s": 41.0, "lockin_delta_p": 33.0, "cn0": 0.000260, "cn0_sixdof": 0.000290,
+         "cm0": 0.000520, "cm0_sixdof": 0.000580, "delta0_deg": 0.715, "offset_ft": 0.0025}  # fmt: skip
+
+
 @dataclass(frozen=True)
 class Row:
     quantity: str
@@ -43,13 +48,13 @@ def analytical_rows(config: VehicleConfig) -> list[Row]:
     halved = criticals(with_step(config, config.numerics.roll_step_s / 2))
     cma = config.aero.table[0].cma_per_rad
     rows = [
-        Row("time of max q", 35.0, float(at_critical["t_max_q_s"].iloc[0]), "s"),
-        Row("p_cr at max q", 41.0, float(at_critical["p_cr_max_q_rad_s"].iloc[0]), "rad/s"),
-        Row("roll-rate change by max q at the critical C_n0", 33.0, float(at_critical["delta_p_max_q_rad_s"].iloc[0]), "rad/s"),
-        Row("critical in-plane C_n0 (C_m0 = 0)", 0.000260, inside.simulated, "-"),
-        Row("critical out-of-plane C_m0 (C_n0 = 0)", -0.000520, outside.simulated, "-", "the paper quotes the magnitude"),
+        Row("time of max q", PAPER["t_max_q_s"], float(at_critical["t_max_q_s"].iloc[0]), "s"),
+        Row("p_cr at max q", PAPER["p_cr_rad_s"], float(at_critical["p_cr_max_q_rad_s"].iloc[0]), "rad/s"),
+        Row("roll-rate change by max q at the critical C_n0", PAPER["lockin_delta_p"], float(at_critical["delta_p_max_q_rad_s"].iloc[0]), "rad/s"),
+        Row("critical in-plane C_n0 (C_m0 = 0)", PAPER["cn0"], inside.simulated, "-"),
+        Row("critical out-of-plane C_m0 (C_n0 = 0)", -PAPER["cm0"], outside.simulated, "-", "the paper quotes the magnitude"),
         Row("ratio of critical out-of-plane to in-plane magnitudes", 2.0, abs(outside.simulated) / inside.simulated, "-"),
-        Row("critical in-plane trim angle delta'_0 (Eq. 23)", 0.715, float(np.degrees(modified_trim_angle(0.0, inside.simulated, cma))), "deg"),
+        Row("critical in-plane trim angle delta'_0 (Eq. 23)", PAPER["delta0_deg"], float(np.degrees(modified_trim_angle(0.0, inside.simulated, cma))), "deg"),
         Row("Eq. 31 criterion, C_n0 (coefficients at max q)", None, inside.criterion, "-",
             f"{100 * (inside.criterion / inside.simulated - 1):+.1f} % from the program's"),
         Row("Eq. 36/37 criterion, C_m0", None, outside.criterion, "-",
@@ -61,7 +66,7 @@ def analytical_rows(config: VehicleConfig) -> list[Row]:
     ]  # fmt: skip
     for p0 in (5.0, 20.0, 30.0, 35.0):
         c = critical_asymmetry(with_roll_rate(config, p0), "in", evaluator("analytical", with_roll_rate(config, p0)))
-        rows.append(Row(f"critical in-plane C_n0 at p_i = {p0:g} rad/s", 0.000260, c.simulated, "-",
+        rows.append(Row(f"critical in-plane C_n0 at p_i = {p0:g} rad/s", PAPER["cn0"], c.simulated, "-",
                         "paper: unchanged for p_i below 41"))  # fmt: skip
     return rows
 
@@ -104,7 +109,7 @@ def model_comparison(config: VehicleConfig) -> str:
     variants.append(("6-DOF, alpha_i = 0", config.model_copy(update={"entry": config.entry.model_copy(update={"alpha_deg": 0.0})})))
     lines += ["", "| model | critical in-plane C_n0 | vs analytical | critical out-of-plane C_m0 | vs analytical |",
               "|---|---|---|---|---|", f"| analytical | {ana[0].simulated:.4e} | | {ana[1].simulated:.4e} | |",
-              "| paper, 6-DOF | 2.900e-04 | +11.5 % | -5.800e-04 | +11.5 % |"]  # fmt: skip
+              f"| paper, 6-DOF | {PAPER['cn0_sixdof']:.4e} | +11.5 % | {-PAPER['cm0_sixdof']:.4e} | +11.5 % |"]  # fmt: skip
     for label, cfg in variants:
         inside, outside = criticals(cfg, "sixdof")
         lines.append(f"| {label} | {inside.simulated:.4e} | {100 * (inside.simulated / ana[0].simulated - 1):+.1f} % | "

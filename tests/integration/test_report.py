@@ -1,0 +1,265 @@
+"""`tolerance report` and `tolerance paper`: the files, the page's links, refusals of bad
+input with nothing written, and the page in a real headless browser (Debian's chromium and
+chromedriver, driven by selenium; skipped only when chromium is not installed)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import tempfile
+from html import unescape
+from html.parser import HTMLParser
+from pathlib import Path
+from urllib.parse import urlparse
+
+import numpy as np
+import pytest
+from matplotlib import image
+
+from tolerance.campaign.runner import run_campaign
+from tolerance.cli import main
+from tolerance.gate import evaluate
+from tolerance.physics.criteria import modified_trim_angle, modified_trim_orientation
+from tolerance.report import figures
+from tolerance.report.page import pct
+from tolerance.report.paper_cases import CM0, CN0, trim_grid
+from tolerance.report.publish import png_bytes
+from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+
+CAMPAIGN = Path(__file__).resolve().parents[2] / "configs" / "baseline-tolerances.yaml"
+CHROMIUM, CHROMEDRIVER = Path("/usr/bin/chromium"), Path("/usr/bin/chromedriver")
+SIXDOF_SAMPLES = 12
+try:
+    import tolerance.sixdof  # noqa: F401
+
+    HAVE_SIXDOF = True
+except Exception:  # the 6-DOF is optional for the report: without it the run makes no check
+    HAVE_SIXDOF = False
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    """The shipped baseline campaign, cut to 2 seed blocks (with a small 6-DOF check when the 6-DOF imports)."""
+    out = tmp_path_factory.mktemp("campaign") / "run"
+    overrides = [f"samples={2 * SEED_BLOCK}", f"chunk_size={SEED_BLOCK}", f"sixdof.samples={SIXDOF_SAMPLES if HAVE_SIXDOF else 0}"]
+    campaign, vehicle = load_campaign(CAMPAIGN, overrides)
+    run_campaign(campaign, vehicle, out, progress=False)
+    return out
+
+
+@pytest.fixture(scope="module")
+def report(run_dir) -> tuple[Path, dict]:
+    assert main(["report", str(run_dir)]) == 0
+    folder = run_dir / "report"
+    return folder, json.loads((folder / "report.json").read_text())
+
+
+class Links(HTMLParser):
+    """Every src/href of a page, and whether it has scripts."""
+
+    def __init__(self):
+        super().__init__()
+        self.links, self.images, self.scripts = [], [], 0
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        self.scripts += tag == "script"
+        for key in ("src", "href"):
+            if attrs.get(key) is not None:
+                self.links.append(attrs[key])
+        if tag == "img":
+            self.images.append(attrs["src"])
+
+
+def parse(html: str) -> Links:
+    links = Links()
+    links.feed(html)
+    return links
+
+
+def not_blank(path: Path) -> float:
+    pixels = image.imread(path)
+    assert pixels.size > 0
+    return float(pixels[..., :3].std())
+
+
+def test_report_files_and_figures(report):
+    folder, record = report
+    expected = {"index.html", "histories.png", "asymmetry.png", "table-asymmetry-cn0.png", "table-asymmetry-cn0-x-asymmetry-cm0.png",
+                "trim-delta-p.png", "trim-load-factor.png", "distributions.png"} | ({"sixdof.png"} if HAVE_SIXDOF else set())  # fmt: skip
+    assert set(record["files"]) == expected
+    assert {p.name for p in folder.iterdir()} == expected | {"report.json"}
+    for name in expected - {"index.html"}:
+        assert (folder / name).stat().st_size > 1000, name
+        assert not_blank(folder / name) > 0.01, f"{name} is blank"
+
+
+def test_page_references_only_local_files(report):
+    folder, _ = report
+    html = (folder / "index.html").read_text()
+    style = html.split("<style>")[1].split("</style>")[0]
+    assert "&#" not in style and "&quot;" not in style and "&gt;" not in style  # inline CSS is not HTML-escaped
+    links = parse(html)
+    assert links.scripts == 0
+    for link in links.links:
+        if link.startswith("#") or link == "data:,":  # in-page anchors; the empty favicon (no request)
+            continue
+        parts = urlparse(link)
+        assert not parts.scheme and not parts.netloc and not link.startswith("/"), f"non-local reference {link!r}"
+        assert (folder / link).is_file(), f"{link} is referenced but missing"
+    assert sorted(links.images) == sorted(p.name for p in folder.glob("*.png"))
+
+
+def test_summary_holds_the_run_numbers(report, run_dir):
+    folder, record = report
+    html = unescape((folder / "index.html").read_text())
+    manifest = json.loads((run_dir / "manifest.json").read_text())
+    verdict = evaluate(run_dir)
+    assert verdict.line in html and record["verdict"] == verdict.line
+    assert manifest["config_hash"] in html and f"{2 * SEED_BLOCK:,}" in html
+    lock = manifest["lockin"]
+    for value in (lock["p_lockin"], lock["ci_low"], lock["ci_high"]):
+        assert pct(value) in html
+    assert "max load factor g > 10" in html
+    assert ("no 6-DOF check" in html) != HAVE_SIXDOF
+
+
+def test_representatives_refly_to_their_stored_outcome(report):
+    _, record = report
+    reps = record["representatives"]
+    assert len({r["stored_class"] for r in reps}) >= 3  # the baseline campaign has several classes
+    for r in reps:
+        assert r["reflown_class"] == r["stored_class"], r
+        assert r["reflown_delta_p_rad_s"] == pytest.approx(r["stored_delta_p_rad_s"], abs=1e-9), r
+
+
+def test_report_is_reproducible_and_replaces_itself(report, run_dir, tmp_path):
+    folder, _ = report
+    other = tmp_path / "again"
+    assert main(["report", str(run_dir), "--out", str(other)]) == 0
+    assert main(["report", str(run_dir), "--out", str(other)]) == 0  # its own folder: replaced
+    for name in ("asymmetry.png", "histories.png", "table-asymmetry-cn0.png"):
+        assert (other / name).read_bytes() == (folder / name).read_bytes(), name
+
+
+def corrupt_copy(run_dir: Path, tmp_path: Path, name: str, change) -> Path:
+    copy = tmp_path / name
+    shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("report", "chunks"))
+    change(copy)
+    return copy
+
+
+@pytest.mark.parametrize(
+    "case, change, message",
+    [
+        ("no-manifest", lambda d: (d / "manifest.json").unlink(), "not a tolerance run directory"),
+        ("running", lambda d: (d / "manifest.json").write_text((d / "manifest.json").read_text().replace('"complete"', '"running"')),
+         "not complete"),
+        ("garbled-samples", lambda d: (d / "samples.parquet").write_bytes(b"PAR1 not really"), "samples.parquet"),
+        ("no-samples", lambda d: (d / "samples.parquet").unlink(), "incomplete"),
+        ("garbled-tables", lambda d: (d / "lockin.parquet").write_bytes(b"\x00" * 64), "lockin.parquet"),
+    ],
+)  # fmt: skip
+def test_bad_run_directory_is_exit_2_with_nothing_written(run_dir, tmp_path, capsys, case, change, message):
+    bad = corrupt_copy(run_dir, tmp_path, case, change)
+    assert main(["report", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not (bad / "report").exists()
+    assert [p.name for p in bad.iterdir() if p.name.startswith(".")] == []  # no staging folder left
+
+
+def test_refuses_a_foreign_folder_and_a_missing_run(run_dir, tmp_path, capsys):
+    assert main(["report", str(tmp_path / "nowhere")]) == 2
+    assert "not a directory" in capsys.readouterr().err
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep")
+    assert main(["report", str(run_dir), "--out", str(foreign)]) == 2
+    assert "not a report" in capsys.readouterr().err
+    assert [p.name for p in foreign.iterdir()] == ["notes.txt"] and (foreign / "notes.txt").read_text() == "keep"
+
+
+def test_json_output(run_dir, tmp_path, capsys):
+    assert main(["report", str(run_dir), "--out", str(tmp_path / "r"), "--json"]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["out"] == str(tmp_path / "r") and payload["timings_s"]["total_s"] > 0
+    assert payload["scatter_points"] == 2 * SEED_BLOCK  # fewer samples than the subsample size: all shown
+
+
+@pytest.mark.skipif(not (CHROMIUM.exists() and CHROMEDRIVER.exists()),
+                    reason="needs Debian's chromium and chromium-driver (apt-get install -y chromium chromium-driver)")  # fmt: skip
+def test_page_in_a_headless_browser(report, tmp_path):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    folder, _ = report
+    options = webdriver.ChromeOptions()
+    options.binary_location = str(CHROMIUM)
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--window-size=1280,900"):  # fmt: skip
+        options.add_argument(flag)
+    options.add_argument(f"--user-data-dir={tempfile.mkdtemp(dir=tmp_path)}")
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(str(CHROMEDRIVER)), options=options)
+    try:
+        driver.get((folder / "index.html").resolve().as_uri())
+        ready = "return document.readyState === 'complete' && Array.from(document.images).every(i => i.complete)"
+        assert driver.execute_script(ready)
+        widths = driver.execute_script("return Array.from(document.images).map(i => [i.getAttribute('src'), i.naturalWidth])")
+        assert len(widths) == len(list(folder.glob("*.png")))
+        assert all(w > 0 for _, w in widths), widths
+        severe = [entry for entry in driver.get_log("browser") if entry["level"] == "SEVERE"]
+        assert severe == []
+        shot = tmp_path / "screenshot.png"
+        assert driver.save_screenshot(str(shot))
+    finally:
+        driver.quit()
+    assert not_blank(shot) > 0.01
+
+
+def test_paper_quick(tmp_path, capsys):
+    out = tmp_path / "paper"
+    assert main(["paper", "--quick", "--out", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    figures_made = {"fig2.png", "fig3.png", "fig4.png", "fig6.png", "fig7.png", "fig8.png", "fig10.png"} | ({"fig5.png"} if HAVE_SIXDOF else set())
+    assert set(record["figures"]) == figures_made
+    for name in figures_made:
+        assert not_blank(out / name) > 0.01, name
+    html = (out / "index.html").read_text()
+    for statement in ("0.000260", "0.000290", "0.000520", "0.000580", "0.715", "t = 35 sec"):
+        assert statement in html
+    assert record["ours"]["cn0"] == pytest.approx(0.000260, rel=0.01)  # the README's reproduction
+    assert abs(record["ours"]["cm0"]) == pytest.approx(0.000520, rel=0.01)
+    assert sorted(parse(html).images) == sorted(record["figures"])
+
+
+def test_paper_without_the_sixdof_and_bad_input(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "tolerance.sixdof", None)  # as if the 6-DOF did not import
+    out = tmp_path / "paper"
+    assert main(["paper", "--quick", "--out", str(out), "--json"]) == 0
+    record = json.loads(capsys.readouterr().out)
+    assert not record["sixdof"] and "fig5.png" not in record["figures"] and len(record["figures"]) == 7
+    assert "The 6-DOF is not available" in (out / "index.html").read_text()
+    assert main(["paper", "--quick", "--config", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "p2")]) == 2
+    assert main(["paper", "--quick", "--out", str(tmp_path / "paper" / "fig2.png")]) == 2  # a file, not a folder
+    assert "not a folder" in capsys.readouterr().err and not (tmp_path / "p2").exists()
+
+
+def test_trim_grid_inverts_eqs_23_24():
+    cma = -0.0208
+    delta0, phi = np.array([0.3, 0.715, 1.5]), (-90.0, 0.0, 135.0)
+    columns = trim_grid(cma, delta0, phi)
+    assert np.degrees(modified_trim_angle(columns[CM0], columns[CN0], cma)) == pytest.approx(np.tile(delta0, 3))
+    assert np.degrees(modified_trim_orientation(columns[CM0], columns[CN0])) == pytest.approx(np.repeat(phi, 3))
+
+
+def test_table_figure_draws_its_data(tmp_path):
+    low, high = np.array([0.0, 1.0, 2.0]), np.array([1.0, 2.0, 3.0])
+    p = np.array([0.1, 0.2, 0.3])
+    fig = figures.table_probability(low, high, p, p - 0.05, p + 0.05, "x", 0.95, 0.2)
+    (ax,) = fig.axes
+    assert ax.get_ylim()[1] >= 0.35 and ax.get_xlim()[0] <= 0.0 and ax.get_xlim()[1] >= 3.0
+    (tmp_path / "t.png").write_bytes(png_bytes(fig))
+    assert not_blank(tmp_path / "t.png") > 0.01

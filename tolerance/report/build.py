@@ -1,0 +1,258 @@
+"""`tolerance report RUN_DIR`: the campaign report, index.html and its PNGs, from a run directory.
+
+Everything is read and rendered in memory first, then the folder is swapped into place
+(tolerance.report.publish): bad input is a SpecError with nothing written. Cost on a
+1,000,000-vehicle run: parquet reads of the needed columns only, scatter plots of a seeded
+subsample, histograms binned with numpy on all samples, and a dozen single-vehicle re-flights.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from tolerance.report.page import campaign_page
+
+from tolerance import __version__
+from tolerance.batch import flight_conditions, make_batch
+from tolerance.campaign.subset import agreement
+from tolerance.models import get_model
+from tolerance.physics.classify import CLASSES
+from tolerance.physics.criteria import modified_trim_angle, modified_trim_orientation
+from tolerance.physics.roll import rotate_to_offset_frame
+from tolerance.report import figures
+from tolerance.report.publish import check_target, png_bytes, publish
+from tolerance.report.run_data import RunData, load_run
+from tolerance.report.style import label
+
+SCATTER_POINTS = 20_000
+PER_CLASS = 2  # representative samples re-flown per roll class
+HISTOGRAM_BINS = 80
+LOAD_FACTOR = "max_load_factor_g"
+
+
+def subsample(n: int, size: int, seed: int) -> np.ndarray:
+    """Sorted rows of a uniform random subsample (all rows when n <= size), seeded."""
+    if n <= size:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(seed).choice(n, size=size, replace=False))
+
+
+def _batch(run: RunData, rows: np.ndarray):
+    return make_batch(run.vehicle, {f: run.samples[f].to_numpy()[rows] for f in run.campaign.perturbed_fields})
+
+
+def _cma(run: RunData, batch) -> np.ndarray | float:
+    """C_m_alpha for Eq. 23: each vehicle's for constant coefficients; for a Mach table, the
+    nominal trajectory's at max q (the paper's rule for Mach-dependent coefficients)."""
+    if len(run.vehicle.aero.table) == 1:
+        return batch["aero.table.0.cma_per_rad"]
+    flight = flight_conditions(make_batch(run.vehicle), 0.5 * run.vehicle.numerics.roll_step_s)
+    return float(flight.cma[0, flight.max_q_index()[0]])
+
+
+def trim_view(run: RunData, rows: np.ndarray) -> pd.DataFrame:
+    """Per sampled row: trim moments in the c.g.-offset frame, δ'0 and φ'0 (Eqs. 23-24, deg), outcomes."""
+    batch = _batch(run, rows)
+    _, cm0, cn0 = rotate_to_offset_frame(batch["asymmetry.cg_offset_y_ft"], batch["asymmetry.cg_offset_z_ft"],
+                                         batch["asymmetry.cm0"], batch["asymmetry.cn0"])  # fmt: skip
+    picked = run.samples.iloc[rows]
+    return pd.DataFrame(
+        {
+            "cm0": cm0,
+            "cn0": cn0,
+            "delta0_deg": np.degrees(modified_trim_angle(cm0, cn0, _cma(run, batch))),
+            "orientation_deg": np.degrees(modified_trim_orientation(cm0, cn0)),
+            "delta_p": picked["delta_p_max_q_rad_s"].to_numpy(),
+            "load_factor": picked[LOAD_FACTOR].to_numpy(),
+            "roll_class": picked["roll_class"].astype(str).to_numpy(),
+        }
+    )
+
+
+def representatives(samples: pd.DataFrame, per_class: int = PER_CLASS) -> dict[str, np.ndarray]:
+    """Rows of each class present: the samples at the 1/(k+1) .. k/(k+1) quantiles of the
+    class's Δp at max q (the middle of the class, not its extremes)."""
+    classes = samples["roll_class"].astype(str).to_numpy()
+    dp = samples["delta_p_max_q_rad_s"].to_numpy()
+    out = {}
+    for name in CLASSES:
+        rows = np.flatnonzero(classes == name)
+        if rows.size:
+            rows = rows[np.argsort(dp[rows], kind="stable")]
+            at = np.round(np.arange(1, per_class + 1) / (per_class + 1) * (rows.size - 1)).astype(int)
+            out[name] = rows[np.unique(at)]
+    return out
+
+
+def refly(run: RunData, picks: dict[str, np.ndarray]) -> tuple[dict[str, list], list[dict]]:
+    """Histories of the picked rows, re-flown with the analytical program from their sampled
+    columns, and a check per row that the re-flight gives the stored class and Δp."""
+    rows = np.concatenate(list(picks.values()))
+    batch, model = _batch(run, rows), get_model("analytical")
+    panels, checks, k = {}, [], 0
+    for name, chosen in picks.items():
+        panels[name] = []
+        for row in chosen:
+            history, outcome = model.simulate(batch, k)
+            k += 1
+            sample = run.samples.iloc[row]
+            panels[name].append((f"sample {sample['sample_id']}: Δp {outcome['delta_p_max_q_rad_s']:+.1f} rad/s", history))
+            checks.append({"sample_id": int(sample["sample_id"]), "stored_class": name, "reflown_class": str(outcome["roll_class"]),
+                           "stored_delta_p_rad_s": float(sample["delta_p_max_q_rad_s"]),
+                           "reflown_delta_p_rad_s": float(outcome["delta_p_max_q_rad_s"]),
+                           "t_max_q_s": float(outcome["t_max_q_s"])})  # fmt: skip
+    return panels, checks
+
+
+def _outcome_row(name: str, overall: pd.Series, suffix: str) -> dict:
+    key = suffix.lstrip("_") or "lockin"
+    return {"name": name, "events": int(overall[f"n_{key}"]), "p": float(overall[f"p_{key}"]),
+            "low": float(overall[f"ci_low{suffix}"]), "high": float(overall[f"ci_high{suffix}"])}  # fmt: skip
+
+
+def summary_rows(run: RunData) -> tuple[list[dict], list[dict]]:
+    """(bad outcomes: lock-in and each limit; each roll class), with counts and bounds."""
+    overall = run.overall
+    bad = [_outcome_row("persistent lock-in (gated)", overall, "")]
+    bad += [_outcome_row(f"{label(k)} > {v:g}", overall, f"_{k}") for k, v in run.campaign.limits.items()]
+    return bad, [_outcome_row(label(c), overall, f"_class_{c}") for c in CLASSES]
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-")
+
+
+def two_way_figure(rows: pd.DataFrame, cx: str, cy: str, confidence: float):
+    """Heat maps of one two-way table's cells (rows of lockin.parquet, row-major: cx slow, cy fast)."""
+    nx = np.unique(rows[f"{cx}_low"]).size
+
+    def grid(column):  # (n_y, n_x)
+        return rows[column].to_numpy().reshape(nx, -1).T
+
+    return figures.table_heatmap(grid("p_lockin"), grid("ci_high"), (grid(f"{cx}_low")[0], grid(f"{cx}_high")[0]),
+                                 (grid(f"{cy}_low")[:, 0], grid(f"{cy}_high")[:, 0]), cx, cy, confidence)  # fmt: skip
+
+
+def table_figures(run: RunData) -> list[tuple[str, str, object]]:
+    """(file name, caption, figure) per probability table of the campaign."""
+    confidence, out = run.campaign.gate.confidence, []
+    for spec in run.campaign.tables:
+        rows = run.tables[run.tables["table"] == spec.name]
+        columns = [run.campaign.column_of(p) for p in spec.by]
+        if len(columns) == 1:
+            c = columns[0]
+            fig = figures.table_probability(rows[f"{c}_low"].to_numpy(), rows[f"{c}_high"].to_numpy(), rows["p_lockin"].to_numpy(),
+                                            rows["ci_low"].to_numpy(), rows["ci_high"].to_numpy(), c, confidence,
+                                            float(run.overall["p_lockin"]))  # fmt: skip
+        else:
+            fig = two_way_figure(rows, *columns, confidence)
+        caption = f"P(persistent lock-in) by {' and '.join(columns)}: {len(rows)} cells of about {int(rows['n'].mean()):,} samples."
+        out.append((f"table-{_slug(spec.name)}.png", caption, fig))
+    return out
+
+
+def distribution_figure(run: RunData):
+    """Histograms of the maximum load factor and every limited column, limits marked."""
+    overall, panels = run.overall, []
+    for column in dict.fromkeys([LOAD_FACTOR, *run.campaign.limits]):
+        values = run.samples[column].to_numpy(dtype=float)
+        values = values[np.isfinite(values)]
+        limits = [(v, f"limit {v:g}: P(exceed) = {overall[f'p_{k}']:.3g} [{overall[f'ci_low_{k}']:.3g}, {overall[f'ci_high_{k}']:.3g}]")
+                  for k, v in run.campaign.limits.items() if k == column]  # fmt: skip
+        top = max([values.max(initial=0.0)] + [1.05 * v for v, _ in limits])
+        counts, edges = np.histogram(values, bins=HISTOGRAM_BINS, range=(values.min(initial=0.0), top))
+        panels.append((column, counts, edges, limits))
+    return figures.outcome_distributions(panels)
+
+
+def sixdof_figure(table: pd.DataFrame):
+    a, s = table["analytical_roll_class"].astype(str), table["sixdof_roll_class"].astype(str)
+    present = [c for c in CLASSES if c in set(a) | set(s)]
+    confusion = pd.crosstab(pd.Categorical(a, categories=present), pd.Categorical(s, categories=present), dropna=False)
+    confusion.index, confusion.columns = present, present
+    return figures.sixdof_comparison(table["analytical_delta_p_max_q_rad_s"].to_numpy(), table["sixdof_delta_p_max_q_rad_s"].to_numpy(),
+                                     a.to_numpy(), table["agree"].to_numpy(dtype=bool), confusion)  # fmt: skip
+
+
+def sixdof_agreement(run: RunData) -> str:
+    """The class agreement of the 6-DOF check: overall, and in its random and boundary picks."""
+    if run.sixdof is None:
+        return "This run made no 6-DOF check (sixdof.samples = 0)."
+    shares = agreement(run.sixdof) if "selection" in run.sixdof else {"all": float(run.sixdof["agree"].mean())}
+    return "Class agreement: " + ", ".join(f"{k} {100 * v:.1f}%" for k, v in shares.items() if v is not None) + "."
+
+
+def build_report(run_dir: Path, out: Path | None = None) -> dict:
+    """Write the report of run_dir into `out` (default RUN_DIR/report); returns what was written."""
+    started = time.perf_counter()
+    run = load_run(Path(run_dir))
+    out = check_target(Path(run_dir) / "report" if out is None else out)
+    t_read = time.perf_counter()
+    n, seed = len(run.samples), run.campaign.seed
+    rows = subsample(n, SCATTER_POINTS, seed)
+    shown = f"{rows.size:,} of {n:,} samples shown" + (f" (uniform random subsample, seed {seed})" if rows.size < n else "")
+    view = trim_view(run, rows)
+    panels, checks = refly(run, representatives(run.samples))
+    t_max_q = float(np.median([c["t_max_q_s"] for c in checks]))
+    t_physics = time.perf_counter()
+
+    def trim(column, text):
+        return figures.trim_response(view["delta0_deg"], view["orientation_deg"], view[column], text, shown)
+
+    blocks = [
+        ("histories", "Roll histories of representative samples",
+         f"{PER_CLASS} samples per roll class present (at the 1/3 and 2/3 points of the class's Δp ranking), re-flown with "
+         "the analytical program from their sampled columns, beside p_cr (the paper's Fig. 4).",
+         [("histories.png", "Roll rate and critical roll rate against time.", figures.roll_histories(panels, t_max_q))]),
+        ("asymmetry", "Roll-rate change against the asymmetries",
+         "Δp at max q against C_n0 and C_m0 in the frame of the c.g. offset (offset along +Y), coloured by class "
+         "(the paper's Figs. 3 and 6).",
+         [("asymmetry.png", "Δp at max q against the trim moments.",
+           figures.delta_p_vs_asymmetry(view["cn0"].to_numpy(), view["cm0"].to_numpy(), view["delta_p"].to_numpy(),
+                                        view["roll_class"].to_numpy(), shown))]),
+        ("tables", "Lock-in probability by tolerance bin",
+         "Each table of the campaign: P(persistent lock-in) per bin with its one-sided Clopper-Pearson bounds.",
+         table_figures(run)),
+        ("trim", "Trim magnitude and orientation",
+         "Against the modified trim δ'0 (Eq. 23) and its orientation φ'0 (Eq. 24) relative to the sampled c.g. offset "
+         "(the paper's Figs. 7 and 8). C_mα is each vehicle's (constant coefficients) or the nominal one at max q.",
+         [("trim-delta-p.png", "Roll-rate change by max q.", trim("delta_p", "$\\Delta p$ at max q (rad/s)")),
+          ("trim-load-factor.png", "Maximum lateral load factor.", trim("load_factor", "max lateral load factor $g_N$ (g)"))]),
+        ("loads", "Load factor and limited outcomes", "Distribution over all samples; each limit marked with its exceedance.",
+         [("distributions.png", "Histograms of the maximum load factor and every limited column.", distribution_figure(run))]),
+    ]  # fmt: skip
+    agreement_text = sixdof_agreement(run)
+    comparison = [] if run.sixdof is None else [("sixdof.png", "Δp at max q; confusion matrix of the classes.", sixdof_figure(run.sixdof))]
+    blocks.append(("sixdof", "Analytical program against the 6-DOF", agreement_text, comparison))
+    t_figures = time.perf_counter()
+
+    files = {name: png_bytes(fig) for *_, items in blocks for name, _, fig in items}
+    sections = [{"id": k, "title": t, "text": x, "images": [(f, c) for f, c, _ in items]} for k, t, x, items in blocks]
+    bad, classes = summary_rows(run)
+    mismatched = [c for c in checks if c["stored_class"] != c["reflown_class"]]
+    files["index.html"] = campaign_page(run=run, bad=bad, classes=classes, sections=sections, mismatched=mismatched,
+                                        agreement=agreement_text, version=__version__).encode()  # fmt: skip
+    t_render = time.perf_counter()
+    record = {
+        "tool": "tolerance",
+        "kind": "campaign report",
+        "version": __version__,
+        "run_dir": str(run.run_dir),
+        "campaign": run.campaign.name,
+        "config_hash": run.manifest["config_hash"],
+        "samples": n,
+        "scatter_points": int(rows.size),
+        "scatter_seed": seed,
+        "files": sorted(files),
+        "verdict": run.verdict.line,
+        "representatives": checks,
+    }
+    publish(out, files, record)
+    done = time.perf_counter()
+    timings = {"read_s": t_read - started, "refly_s": t_physics - t_read, "figures_s": t_figures - t_physics,
+               "render_s": t_render - t_figures, "write_s": done - t_render, "total_s": done - started}  # fmt: skip
+    return {"out": str(out), **record, "timings_s": timings}

@@ -1,0 +1,74 @@
+"""What a campaign report reads from a run directory, checked: the manifest and its inputs,
+the gate verdict, the probability tables, only the sample columns the report uses, and the
+6-DOF comparison when the run made one. Anything missing or unreadable is a SpecError.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from tolerance.campaign import store
+from tolerance.gate import Verdict, evaluate
+from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
+from tolerance.specs.loading import SpecError
+from tolerance.specs.vehicle import VehicleConfig
+
+OUTCOMES = (SAMPLE_ID, "roll_class", "delta_p_max_q_rad_s", "max_load_factor_g")
+SIXDOF_COLUMNS = ("analytical_roll_class", "sixdof_roll_class", "analytical_delta_p_max_q_rad_s",
+                  "sixdof_delta_p_max_q_rad_s", "agree")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RunData:
+    run_dir: Path
+    manifest: dict
+    campaign: CampaignSpec
+    vehicle: VehicleConfig
+    verdict: Verdict
+    tables: pd.DataFrame  # lockin.parquet
+    samples: pd.DataFrame  # the columns of sample_columns() only, one row per vehicle
+    sixdof: pd.DataFrame | None  # sixdof.parquet, or None when the run made no 6-DOF check
+
+    @property
+    def overall(self) -> pd.Series:
+        return self.tables[self.tables["table"] == "overall"].iloc[0]
+
+
+def sample_columns(campaign: CampaignSpec) -> list[str]:
+    """The outcome columns, every limit's column and the perturbed fields (to re-fly samples)."""
+    return list(dict.fromkeys([*OUTCOMES, *campaign.limits, *campaign.perturbed_fields]))
+
+
+def _read(path: Path, columns: list[str] | None, what: str, optional: tuple[str, ...] = ()) -> pd.DataFrame:
+    """The named columns (all when None), and those of `optional` the file has."""
+    if not path.is_file():
+        raise SpecError(f"{path.parent} has no {path.name}: the run directory is incomplete ({what})")
+    try:
+        names = pq.read_schema(path).names
+        missing = [c for c in columns or () if c not in names]
+        if missing:
+            raise SpecError(f"{path} lacks the columns {missing} ({what}); was it written by this version of tolerance?")
+        return pd.read_parquet(path, columns=None if columns is None else columns + [c for c in optional if c in names])
+    except (OSError, pa.ArrowException, ValueError) as exc:
+        raise SpecError(f"{path} is corrupt or not parquet ({exc})") from None
+
+
+def load_run(run_dir: Path) -> RunData:
+    run_dir = Path(run_dir)
+    verdict = evaluate(run_dir)  # a tolerance run directory, complete, with a readable lockin.parquet
+    manifest = store.read_manifest(run_dir)
+    campaign, vehicle = store.run_inputs(manifest)
+    tables = _read(run_dir / store.LOCKIN, None, "the probability tables")
+    samples = _read(run_dir / store.SAMPLES, sample_columns(campaign), "the samples")
+    if len(samples) != campaign.samples:
+        raise SpecError(f"{run_dir / store.SAMPLES} has {len(samples):,} rows but the campaign has {campaign.samples:,} samples")
+    sixdof = None
+    if campaign.sixdof.samples > 0:
+        # `selection` (random or boundary pick) is newer than some runs
+        sixdof = _read(run_dir / store.SIXDOF, list(SIXDOF_COLUMNS), "the 6-DOF check the campaign asked for", ("selection",))
+    return RunData(run_dir, manifest, campaign, vehicle, verdict, tables, samples, sixdof)
