@@ -246,3 +246,11 @@ def test_schema_command(capsys):
     assert "tolerances" in schemas["campaign"]["properties"] and "asymmetry" in schemas["vehicle"]["properties"]
     assert main(["schema", "vehicle", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["title"] == "VehicleConfig"
+
+
+@pytest.mark.parametrize("name", ["baseline-tolerances.yaml", "tight-tolerances.yaml"])
+def test_shipped_campaigns_run(name, tmp_path):
+    from ..conftest import CONFIGS
+
+    manifest = run(CONFIGS / name, tmp_path / "run", [f"samples={SEED_BLOCK}", "sixdof.samples=4"])
+    assert manifest["status"] == "complete" and manifest["samples"] == SEED_BLOCK
