@@ -56,15 +56,20 @@ def fig3_delta_p_vs_cn0(curves: Mapping[float, pd.DataFrame], sixdof: pd.DataFra
         ax.plot(table["cn0"], table["delta_p"], color=color, lw=1.6, label=f"$C_{{m0}}$ = {cm0:+.4f}")
     if sixdof is not None:
         ax.scatter(sixdof["cn0"], sixdof["delta_p"], label="6-DOF, $C_{m0}$ = 0", zorder=3, **SIXDOF_STYLE)
-    ax.axhline(paper["lockin_delta_p"], ls=":", label=f"paper: lock-in Δp {paper['lockin_delta_p']:g} rad/s", **PAPER_STYLE)
-    ax.axvline(paper["cn0"], ls="--", label=f"paper: critical $C_{{n0}}$ {paper['cn0']:.6f} (analytical)", **PAPER_STYLE)
-    ax.axvline(paper["cn0_sixdof"], ls="-.", label=f"paper: {paper['cn0_sixdof']:.6f} (6-DOF)", **PAPER_STYLE)
+    _paper_marks(ax, paper["lockin_delta_p"], "$C_{n0}$", paper["cn0"], paper["cn0_sixdof"])
     ax.plot([ours["cn0"]], [ours["lockin_delta_p"]], "rv", ms=9, label=f"ours: critical {ours['cn0']:.4e}, Δp {ours['lockin_delta_p']:.1f}")
     ax.set_xlabel("yaw trim moment $C_{n0}$ (c.g. offset along +Y)")
     ax.set_ylabel("roll-rate change by max q, $\\Delta p$ (rad/s)")
     sci_axis(ax)
     ax.legend(fontsize="x-small", ncol=2, loc="lower right")
     return fig
+
+
+def _paper_marks(ax, lockin_delta_p: float, name: str, analytical: float, sixdof: float) -> None:
+    """The paper's lock-in roll-rate change and its critical values of one coefficient."""
+    ax.axhline(lockin_delta_p, ls=":", label=f"paper: lock-in Δp {lockin_delta_p:g} rad/s", **PAPER_STYLE)
+    ax.axvline(analytical, ls="--", label=f"paper: critical {name} {analytical:.6f} (analytical)", **PAPER_STYLE)
+    ax.axvline(sixdof, ls="-.", label=f"paper: {sixdof:.6f} (6-DOF)", **PAPER_STYLE)
 
 
 @themed
@@ -119,9 +124,7 @@ def fig6_delta_p_vs_cm0(table: pd.DataFrame, sixdof: pd.DataFrame | None, paper:
         ax.scatter(rows["cm0"], rows["delta_p"], s=10, color=CLASS_COLORS[name], label=label(name), zorder=2)
     if sixdof is not None:
         ax.scatter(sixdof["cm0"], sixdof["delta_p"], label="6-DOF", zorder=3, **SIXDOF_STYLE)
-    ax.axhline(paper["lockin_delta_p"], ls=":", label=f"paper: lock-in Δp {paper['lockin_delta_p']:g} rad/s", **PAPER_STYLE)
-    ax.axvline(-paper["cm0"], ls="--", label=f"paper: critical $C_{{m0}}$ −{paper['cm0']:.6f} (analytical)", **PAPER_STYLE)
-    ax.axvline(-paper["cm0_sixdof"], ls="-.", label=f"paper: −{paper['cm0_sixdof']:.6f} (6-DOF)", **PAPER_STYLE)
+    _paper_marks(ax, paper["lockin_delta_p"], "$C_{m0}$", -paper["cm0"], -paper["cm0_sixdof"])
     ax.plot([ours["cm0"]], [ours["cm0_delta_p"]], "rv", ms=9, label=f"ours: critical {ours['cm0']:.4e}")
     ax.set_xlabel("pitch trim moment $C_{m0}$ ($C_{n0}$ = 0, c.g. offset along +Y)")
     ax.set_ylabel("roll-rate change by max q, $\\Delta p$ (rad/s)")
