@@ -29,7 +29,7 @@ def run(
 ) -> tuple[FlightConditions, RollVehicles, RollResult]:
     """Run the batch; `flight` may be given when already computed for the batch's trajectory groups."""
     if flight is None:
-        flight = flight_conditions(batch, 0.5 * batch.config.numerics.roll_step_s)
+        flight = flight_conditions(batch)
     vehicles = roll_vehicles(batch)
     return flight, vehicles, integrate_roll(flight, vehicles, batch.config.classifier.lock_floor, keep_history)
 

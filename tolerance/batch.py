@@ -51,6 +51,12 @@ class Batch:
         _, first, inverse = np.unique(table, axis=0, return_index=True, return_inverse=True)
         return first, inverse.reshape(-1)
 
+    @property
+    def on_base_trajectory(self) -> bool:
+        """Every vehicle flies the base config's trajectory (no trajectory field differs from it)."""
+        base = numeric_fields(self.config)
+        return all(np.all(v == base[p]) for p, v in self.columns.items() if p.startswith(TRAJECTORY_FIELDS))
+
     def take(self, index: np.ndarray) -> Batch:
         return Batch(self.config, {k: v[index] for k, v in self.columns.items()})
 
@@ -97,10 +103,12 @@ def earth_of(batch: Batch) -> Earth:
     return Earth(spec.gravity_ft_s2, spec.radius_ft if spec.model == "spherical" else None)
 
 
-def flight_conditions(batch: Batch, step_s: float) -> FlightConditions:
-    """Point-mass trajectories of the batch's distinct groups, sampled every `step_s`."""
+def flight_conditions(batch: Batch, step_s: float | None = None) -> FlightConditions:
+    """Point-mass trajectories of the batch's distinct groups, sampled every `step_s`
+    (default: half the roll step, the grid of the analytical program's RK4)."""
     rows, _ = batch.trajectory_groups
     numerics = batch.config.numerics
+    step_s = 0.5 * numerics.roll_step_s if step_s is None else step_s
     return point_mass_trajectory(
         altitude_ft=batch["entry.altitude_ft"][rows],
         velocity_ft_s=batch["entry.velocity_ft_s"][rows],

@@ -22,7 +22,6 @@ def bench_analytical(config: VehicleConfig, sizes: list[int], repeats: int = 3, 
 
     Per size: the best of `repeats` of the roll integration alone, and of the whole run with
     its one shared trajectory; compilation is excluded by a warm-up run."""
-    step = 0.5 * config.numerics.roll_step_s
     rows = []
     for n in sizes:
         batch = make_batch(config, _random_asymmetries(n, seed))
@@ -30,7 +29,7 @@ def bench_analytical(config: VehicleConfig, sizes: list[int], repeats: int = 3, 
         traj_s, roll_s = np.inf, np.inf
         for _ in range(repeats):
             t0 = time.perf_counter()
-            flight = flight_conditions(batch, step)
+            flight = flight_conditions(batch)
             t1 = time.perf_counter()
             analytical.run(batch, flight=flight)
             t2 = time.perf_counter()
@@ -62,7 +61,7 @@ def bench_sixdof(config: VehicleConfig, runs: int = 4, repeats: int = 3, seed: i
     try:
         batch = make_batch(config, _random_asymmetries(runs, seed))
         one = batch.take(np.arange(1))
-        flight = flight_conditions(batch, 0.5 * config.numerics.roll_step_s)
+        flight = flight_conditions(batch)
         sixdof.run(batch, flight=flight)
         analytical.run(one, flight=flight)
         six_s, ana_s = np.inf, np.inf

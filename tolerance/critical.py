@@ -1,9 +1,10 @@
 """Critical asymmetries: the smallest trim moment that holds the roll at or ahead of resonance
 through max q, found by bisection on the roll class, beside the closed-form criteria.
 
-In plane: C_m0 = 0 (offset frame), the smallest C_n0 giving persistent lock-in.
-Out of plane: C_n0 = 0, the smallest |C_m0| whose roll-up stays ahead of p_cr through max q
-without the rapid roll-down; C_m0 < 0 for p_i > 0 (the mirror image for p_i < 0).
+In plane: C_m0 = 0 (offset frame), the smallest C_n0 that holds the roll (persistent lock-in
+at the boundary; supercritical roll-up further on). Out of plane: C_n0 = 0, the smallest |C_m0|
+whose roll-up stays ahead of p_cr through max q without the rapid roll-down; C_m0 < 0 for
+p_i > 0 (the mirror image for p_i < 0).
 Both are in the frame of the c.g. offset (offset along +Y); a config with an offset in Z is
 searched along the rotated axes and the coefficients are reported in that frame.
 """
@@ -56,7 +57,7 @@ def _body_moments(angle: float, cm0_offset: np.ndarray, cn0_offset: np.ndarray) 
 def criterion_at_max_q(config: VehicleConfig) -> dict[str, float]:
     """Eqs. 31 and 36 (with 12, 11, 37) evaluated with the coefficients and scale height at max q."""
     batch = make_batch(config)
-    flight = flight_conditions(batch, 0.5 * config.numerics.roll_step_s)
+    flight = flight_conditions(batch)
     i = int(flight.max_q_index()[0])
     offset, _ = _offset_frame(config)
     m = config.mass
@@ -87,9 +88,8 @@ def critical_asymmetry(config: VehicleConfig, plane: str, evaluate: Evaluate, re
     offset, angle = _offset_frame(config)
     closed_form = criterion_at_max_q(config)
     spin = np.sign(config.entry.roll_rate_rad_s) or 1.0
-    ca = config.aero.table[0].ca
-    if plane == "in":
-        coefficient, lo = "cn0", ca * offset / config.mass.reference_length_ft  # beta_0 = 0: no drive
+    if plane == "in":  # from beta_0 = 0 at max q: no in-plane drive
+        coefficient, lo = "cn0", closed_form["ca_max_q"] * offset / config.mass.reference_length_ft
 
         def moments(x):
             return _body_moments(angle, np.zeros_like(x), x)

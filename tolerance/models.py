@@ -21,11 +21,11 @@ def get_model(name: str) -> ModuleType:
 
 def evaluator(name: str, config: VehicleConfig) -> Callable[[Batch], pd.DataFrame]:
     """`outcomes` of the model for batches built on `config` (tolerance.critical), the
-    point-mass trajectory computed once when a batch varies only fields off the trajectory."""
+    point-mass trajectory computed once for the batches that fly the config's own."""
     model = get_model(name)
-    flight = flight_conditions(make_batch(config), 0.5 * config.numerics.roll_step_s)
+    flight = flight_conditions(make_batch(config))
 
     def evaluate(batch: Batch) -> pd.DataFrame:
-        return model.outcomes(batch, flight if batch.trajectory_groups[0].size == 1 else None)
+        return model.outcomes(batch, flight if batch.on_base_trajectory else None)
 
     return evaluate

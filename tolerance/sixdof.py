@@ -75,7 +75,7 @@ def max_q_time(flight: FlightConditions) -> np.ndarray:
 
 
 def _flight(batch: Batch) -> FlightConditions:
-    return flight_conditions(batch, 0.5 * batch.config.numerics.roll_step_s)
+    return flight_conditions(batch)
 
 
 def integrate(batch: Batch, history_stride: int = 0, flight: FlightConditions | None = None) -> six.SixDofRun:

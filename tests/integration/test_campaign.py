@@ -254,3 +254,35 @@ def test_shipped_campaigns_run(name, tmp_path):
 
     manifest = run(CONFIGS / name, tmp_path / "run", [f"samples={SEED_BLOCK}", "sixdof.samples=4"])
     assert manifest["status"] == "complete" and manifest["samples"] == SEED_BLOCK
+
+
+def test_limits_are_outcome_figures(reference, tmp_path, capsys):
+    from tolerance.specs.campaign import LIMITABLE
+
+    table = analytical.outcomes(make_batch(reference))
+    assert all(np.issubdtype(table[name].dtype, np.floating) for name in LIMITABLE)
+    for bad in ("{nosuch: 3}", "{roll_class: 1}"):
+        assert main(["run", str(write_campaign(tmp_path)), "--out", str(tmp_path / "never"), "--set", f"limits={bad}"]) == 2
+        assert "limits" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()
+
+
+def test_out_that_is_a_file(tmp_path, capsys):
+    target = tmp_path / "a-file"
+    target.write_text("keep")
+    assert main(["run", str(write_campaign(tmp_path)), "--out", str(target)]) == 2
+    assert "not a directory" in capsys.readouterr().err and target.read_text() == "keep"
+
+
+def test_resume_refuses_other_package_versions_and_sweeps_temporaries(tmp_path, capsys):
+    path = write_campaign(tmp_path, samples=SEED_BLOCK)
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / ".manifest.json.4242.tmp").write_text("{half")  # killed while writing the first manifest
+    run(path, out, resume=True)
+    assert not list(out.glob(".*.tmp"))
+    manifest = json.loads((out / "manifest.json").read_text())
+    manifest["versions"]["numba"] = "0.0.1"
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    assert main(["run", str(path), "--out", str(out), "--resume"]) == 2
+    assert "other package versions" in capsys.readouterr().err

@@ -133,3 +133,14 @@ def test_many_trajectories_run_in_pieces_with_the_same_results(reference, monkey
     for i in range(n):
         alone = analytical.outcomes(make_batch(reference, {k: v[i : i + 1] for k, v in cols.items()}))
         pd.testing.assert_frame_equal(together.iloc[i : i + 1].reset_index(drop=True), alone)
+
+
+def test_evaluator_reuses_the_trajectory_only_when_it_is_the_configs(reference):
+    """A batch of one trajectory group that is not the config's own gets its own trajectory."""
+    from tolerance.models import evaluator
+
+    heavier = make_batch(reference, {"mass.mass_slug": [4.0, 4.0], "asymmetry.cn0": [3e-4, 3e-4]})
+    assert heavier.trajectory_groups[0].size == 1 and not heavier.on_base_trajectory
+    pd.testing.assert_frame_equal(evaluator("analytical", reference)(heavier), analytical.outcomes(heavier))
+    same = make_batch(reference, {"asymmetry.cn0": [3e-4]})
+    assert same.on_base_trajectory

@@ -57,6 +57,9 @@ def run_sixdof(vehicle: VehicleConfig, columns: dict[str, np.ndarray], threads: 
 
 
 def _prepare(run_dir: Path, digest: str, resume: bool) -> None:
+    if run_dir.exists() and not run_dir.is_dir():
+        raise SpecError(f"--out {run_dir} is a file, not a directory")
+    store.sweep_temporaries(run_dir)  # left by a run killed mid-write
     if run_dir.exists() and any(run_dir.iterdir()):
         if not resume:
             raise SpecError(f"{run_dir} exists and is not empty: add --resume to finish that run, or choose another --out")
@@ -65,6 +68,11 @@ def _prepare(run_dir: Path, digest: str, resume: bool) -> None:
             raise SpecError(
                 f"refusing to resume {run_dir}: it was made from a different config "
                 f"(hash {manifest['config_hash'][:12]}, this one {digest[:12]})"
+            )
+        if manifest.get("versions") != store.dependency_versions():
+            raise SpecError(
+                f"refusing to resume {run_dir}: it was made with other package versions "
+                f"({manifest.get('versions')}); its chunks would not match new ones: start a new run"
             )
     run_dir.mkdir(parents=True, exist_ok=True)
 
@@ -133,7 +141,7 @@ def run_campaign(
     todo = [(r, p) for r, p in zip(ranges, paths) if not p.exists()]
     # Vehicles that share the trajectory fields share one trajectory: compute it once here.
     shared = not any(f.startswith(TRAJECTORY_FIELDS) for f in campaign.perturbed_fields)
-    flight = flight_conditions(make_batch(vehicle), 0.5 * vehicle.numerics.roll_step_s) if shared else None
+    flight = flight_conditions(make_batch(vehicle)) if shared else None
     threads = numba.config.NUMBA_NUM_THREADS if jobs == 1 else max(1, (os.cpu_count() or 1) // jobs)
     client, config = _backend(backend, scheduler)
     totals = {"sampling_s": 0.0, "physics_s": 0.0, "writing_s": 0.0}

@@ -60,6 +60,14 @@ def atomic_write(path: Path, write) -> None:
         tmp.unlink(missing_ok=True)
 
 
+def sweep_temporaries(run_dir: Path) -> None:
+    """Remove the temporary files of atomic_write that a killed run left behind."""
+    for folder in (run_dir, run_dir / "chunks"):
+        if folder.is_dir():
+            for tmp in folder.glob(".*.tmp"):
+                tmp.unlink(missing_ok=True)
+
+
 def write_parquet(frame: pd.DataFrame, path: Path) -> None:
     atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 

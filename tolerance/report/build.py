@@ -50,7 +50,7 @@ def _cma(run: RunData, batch) -> np.ndarray | float:
     nominal trajectory's at max q (the paper's rule for Mach-dependent coefficients)."""
     if len(run.vehicle.aero.table) == 1:
         return batch["aero.table.0.cma_per_rad"]
-    flight = flight_conditions(make_batch(run.vehicle), 0.5 * run.vehicle.numerics.roll_step_s)
+    flight = flight_conditions(make_batch(run.vehicle))
     return float(flight.cma[0, flight.max_q_index()[0]])
 
 

@@ -52,8 +52,9 @@ MAX_SOBOL_SAMPLES = 2**30  # scipy's Sobol with its default 30 bits
 # Largest asymmetry of a "symmetric" correlation matrix written by hand (rounding only).
 SYMMETRY_TOLERANCE = 1e-12
 
+# Numeric per-vehicle figures of the outcome table (tolerance.outcome) that a limit can bound.
+LIMITABLE = ("max_load_factor_g", "delta_p_max_q_rad_s", "p_max_q_rad_s", "ratio_max_q", "dwell_s")
 DOTTED_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
-LIMIT_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 def _check_path(path: str, what: str) -> str:
@@ -224,11 +225,8 @@ class CampaignSpec(Spec):
     @classmethod
     def _limit_names(cls, limits: dict[str, float]) -> dict[str, float]:
         for name in limits:
-            if not LIMIT_NAME.fullmatch(name) or name == "lockin" or name.startswith("class_"):
-                raise ValueError(
-                    f"{name!r} must be an outcome column name (letters, digits, _), "
-                    "not `lockin` or `class_*` (those name the table's own columns)"
-                )
+            if name not in LIMITABLE:
+                raise ValueError(f"{name!r} is not a per-vehicle figure that can take a limit; one of: {', '.join(LIMITABLE)}")
         return limits
 
     @field_validator("tables")
