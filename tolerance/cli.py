@@ -171,7 +171,7 @@ def cmd_run(args) -> int:
             f" {100 * campaign.gate.confidence:g}% bounds {lock['ci_low']:.3g} .. {lock['ci_high']:.3g})",
             "  6-DOF agreement of classes: "
             + ("not run" if agreement is None else ", ".join(
-                f"{k} {'-' if v is None else f'{100 * v:.1f}%'}" for k, v in agreement.items())),  # fmt: skip
+                f"{k.replace('_', ' ')} {'-' if v is None else f'{100 * v:.1f}%'}" for k, v in agreement.items())),  # fmt: skip
             f"  {t['total_s']:.1f} s, {manifest['vehicles_per_s']:,.0f} vehicles/s, peak RSS {manifest['peak_rss_mb']:,.0f} MB"
             f" (summed over workers: sampling {t['sampling_s']:.1f} s, physics {t['physics_s']:.1f} s,"
             f" writing {t['writing_s']:.1f} s; aggregation {t['aggregate_s']:.1f} s, 6-DOF {t['sixdof_s']:.1f} s)",

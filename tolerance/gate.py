@@ -62,13 +62,21 @@ def evaluate(
     # The random share estimates the agreement over the whole campaign; the boundary share is
     # chosen where the models differ most, so it would always warn.
     agreement = shares.get("random") if shares.get("random") is not None else shares.get("all")
-    warnings = ()
+    warnings = []
     if agreement is not None and 1 - agreement > max_disagreement:
-        warnings = (
+        warnings.append(
             f"warning: the 6-DOF disagrees with the analytical class on {100 * (1 - agreement):.1f}% of its "
-            f"randomly chosen samples (more than {100 * max_disagreement:g}%); see {store.SIXDOF}",
+            f"randomly chosen samples (more than {100 * max_disagreement:g}%); see {store.SIXDOF}"
         )
-    return Verdict(upper < threshold, manifest["campaign"], n, k, float(upper), threshold, confidence, agreement, warnings)
+    confirmed = shares.get("lockin_confirmed")
+    if confirmed is not None and 1 - confirmed > max_disagreement:
+        warnings.append(
+            f"warning: the 6-DOF holds only {100 * confirmed:.0f}% of the analytical lock-ins of its subset at "
+            "resonance: near the boundary the analytical program is the more pessimistic model (README, "
+            f"'Why the 6-DOF needs a larger asymmetry'); see {store.SIXDOF}"
+        )
+    return Verdict(upper < threshold, manifest["campaign"], n, k, float(upper), threshold, confidence, agreement,
+                   tuple(warnings))  # fmt: skip
 
 
 def junit_xml(verdict: Verdict, path: Path) -> None:

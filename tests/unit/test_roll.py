@@ -144,3 +144,25 @@ def test_evaluator_reuses_the_trajectory_only_when_it_is_the_configs(reference):
     pd.testing.assert_frame_equal(evaluator("analytical", reference)(heavier), analytical.outcomes(heavier))
     same = make_batch(reference, {"asymmetry.cn0": [3e-4]})
     assert same.on_base_trajectory
+
+
+def test_roll_damping_alone_decays_the_roll_rate(reference):
+    """No c.g. offset, C_lp < 0: p_dot = [C_lp d^2 q S / (2 V I_x)] p, so ln p is the integral
+    of that rate (Simpson's rule on the half-step grid, against the kernel's RK4)."""
+    from scipy.integrate import cumulative_simpson
+
+    cfg = reference.model_copy(update={"aero": reference.aero.model_copy(
+        update={"table": [reference.aero.table[0].model_copy(update={"clp_per_rad": -0.02})]}),
+        "numerics": reference.numerics.model_copy(update={"roll_step_s": 0.025})})  # fmt: skip
+    f, _, result = analytical.run(make_batch(cfg, {"asymmetry.cg_offset_y_ft": [0.0]}), keep_history=True)
+    m = cfg.mass
+    t = f.t_s[: f.last[0] + 1]
+    rate = trim.roll_damping_rate(-0.02, m.reference_length_ft, f.v_ft_s[0, : t.size], f.q_psf[0, : t.size],
+                                  m.reference_area_ft2, m.roll_inertia_slug_ft2)  # fmt: skip
+    log_expected = np.log(12.56) + cumulative_simpson(rate, x=t, initial=0.0)[::2]
+    p = result.p_history[0]
+    assert p[-1] < 0.5 * p[0]  # it does damp
+    # through max q, where the classifier looks (p has fallen by e^8; later the damping rate
+    # reaches 3 /s and p ~ 1e-12)
+    through = int(result.t_max_q_s[0] / result.step_s) + 1
+    assert np.allclose(np.log(p[:through]), log_expected[:through], rtol=0, atol=1e-6)

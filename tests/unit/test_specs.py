@@ -445,3 +445,12 @@ def test_initial_sink_rate_reference_distinguishes_degrees_from_radians():
     wrong = 19500.0 * math.sin(-32.0) * 0.05  # -537.6 ft: the angle read as radians
     assert abs(dh - right) < 0.1 * abs(right - wrong)
     assert np.isfinite(flight.h_ft[0, : int(flight.last[0]) + 1]).all()
+
+
+@pytest.mark.parametrize(
+    "override, named",
+    [("numerics.end_altitude_ft=500000", "numerics.end_altitude_ft"), ("numerics.max_time_s=0.05", "numerics.max_time_s")],
+)
+def test_numerics_that_make_no_run(override, named):
+    with pytest.raises(SpecError, match=named):
+        load(VehicleConfig, REFERENCE, [override])

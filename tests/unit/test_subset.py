@@ -45,4 +45,6 @@ def test_compare_and_agreement():
     table = compare(np.array([4, 9, 11]), np.array([True, True, False]), ana, six)
     assert table["agree"].tolist() == [True, True, False]
     assert table["selection"].tolist() == ["random", "random", "boundary"]
-    assert agreement(table) == {"all": 2 / 3, "random": 1.0, "boundary": 0.0}
+    assert agreement(table) == {"all": 2 / 3, "random": 1.0, "boundary": 0.0, "lockin_confirmed": 1.0}
+    none_locked = compare(np.array([9, 11]), np.array([True, False]), ana.iloc[1:], six.iloc[1:])
+    assert agreement(none_locked)["lockin_confirmed"] is None

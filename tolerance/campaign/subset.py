@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from tolerance.physics.classify import CLASSES, PERSISTENT_LOCKIN, SUPERCRITICAL
 from tolerance.specs.campaign import SixDof
 
 COMPARED = ("roll_class", "delta_p_max_q_rad_s", "max_load_factor_g", "lockin_margin")
@@ -47,8 +48,17 @@ def compare(sample_id: np.ndarray, at_random: np.ndarray, analytical: pd.DataFra
 
 def agreement(table: pd.DataFrame) -> dict[str, float | None]:
     """Share of agreeing classes: overall, in the random share (an estimate for the whole
-    campaign) and in the boundary share (where the models are most likely to differ)."""
-    def share(rows):
-        return float(rows["agree"].mean()) if len(rows) else None
+    campaign) and in the boundary share (where the models are most likely to differ); and
+    `lockin_confirmed`, the share of the analytical lock-ins that the 6-DOF also holds at or
+    ahead of resonance (None when the subset has none)."""
 
-    return {"all": share(table), **{s: share(table[table["selection"] == s]) for s in ("random", "boundary")}}
+    def share(flags: pd.Series) -> float | None:
+        return float(flags.mean()) if len(flags) else None
+
+    locked = table["analytical_roll_class"].astype(str) == CLASSES[PERSISTENT_LOCKIN]
+    held = table["sixdof_roll_class"].astype(str).isin([CLASSES[PERSISTENT_LOCKIN], CLASSES[SUPERCRITICAL]])
+    return {
+        "all": share(table["agree"]),
+        **{s: share(table.loc[table["selection"] == s, "agree"]) for s in ("random", "boundary")},
+        "lockin_confirmed": share(held[locked]),
+    }

@@ -24,6 +24,7 @@ from tolerance.physics.trim import (
     nonrolling_trim_alpha,
     nonrolling_trim_beta,
     roll_acceleration,
+    roll_damping_rate,
     rolling_trim_alpha,
 )
 
@@ -63,34 +64,36 @@ def rotate_to_offset_frame(dy, dz, cm0, cn0):
 
 
 @njit(cache=True, error_model="numpy")
-def _conditions(i, g, same, q, rho, ca, cna, cma, cmq, c, pcr, mu, alpha0, beta0):
-    """p_cr, mu (Eqs. 17-18) and the non-rolling trim (Eqs. 11-12) of a block's vehicles at
-    sample i, into pcr, mu, alpha0, beta0 (m,). `same`: the block shares mass properties, so
-    p_cr and mu are computed once."""
+def _conditions(i, g, same, q, rho, v, ca, cna, cma, cmq, clp, c, pcr, mu, alpha0, beta0, damp):
+    """p_cr, mu (Eqs. 17-18), the non-rolling trim (Eqs. 11-12) and the roll damping rate of a
+    block's vehicles at sample i, into pcr, mu, alpha0, beta0, damp (m,). `same`: the block
+    shares mass properties, so p_cr, mu and the damping are computed once."""
     mass, area, d, inertia, roll_inertia, _, dy, cm0, cn0, _ = c
     qi, cmai = q[g, i], cma[g, i]
     if same:
         pcr[:] = critical_roll_rate(cmai, qi, area[0], d[0], inertia[0], roll_inertia[0])
         mu[:] = damping_ratio(rho[g, i], cna[g, i], cmq[g, i], cmai, area[0], d[0], mass[0], inertia[0], roll_inertia[0])
+        damp[:] = roll_damping_rate(clp[g, i], d[0], v[g, i], qi, area[0], roll_inertia[0])
     else:
         for j in range(pcr.size):
             pcr[j] = critical_roll_rate(cmai, qi, area[j], d[j], inertia[j], roll_inertia[j])
             mu[j] = damping_ratio(rho[g, i], cna[g, i], cmq[g, i], cmai, area[j], d[j], mass[j], inertia[j], roll_inertia[j])
+            damp[j] = roll_damping_rate(clp[g, i], d[j], v[g, i], qi, area[j], roll_inertia[j])
     for j in range(pcr.size):
         alpha0[j] = nonrolling_trim_alpha(cm0[j], cmai)
         beta0[j] = nonrolling_trim_beta(cn0[j], ca[g, i], dy[j], cmai, d[j])
 
 
 @njit(cache=True, error_model="numpy")
-def _rate(p, pcr, mu, alpha0, beta0, cna, dy, q, area, roll_inertia):
-    """p_dot of one vehicle (Eq. 15 in the compact form, Eq. 21)."""
+def _rate(p, pcr, mu, alpha0, beta0, damp, cna, dy, q, area, roll_inertia):
+    """p_dot of one vehicle (Eq. 15 in the compact form, Eq. 21), plus roll damping."""
     alpha_t = rolling_trim_alpha(alpha0, beta0, p / pcr, mu)
-    return roll_acceleration(alpha_t, cna, dy, q, area, roll_inertia)
+    return roll_acceleration(alpha_t, cna, dy, q, area, roll_inertia) + damp * p
 
 
 @njit(parallel=True, cache=True, error_model="numpy")
 def _roll_kernel(
-    q, rho, ca, cna, cma, cmq, last_step, max_q_step, dt,
+    q, rho, v, ca, cna, cma, cmq, clp, last_step, max_q_step, dt,
     traj, order, block_lo, block_hi, block_same, per_vehicle,
     lock_floor, obs, history,
 ):  # fmt: skip
@@ -109,11 +112,11 @@ def _roll_kernel(
             ob[:, j] = obs[:, vs[j]]
         area, roll_inertia, weight, dy, p0 = c[1], c[4], c[5], c[6], c[9]
         p = p0.copy()
-        at = np.empty((3, 4, m))  # sample, (p_cr, mu, alpha_0, beta_0), vehicle
-        _conditions(0, g, block_same[b], q, rho, ca, cna, cma, cmq, c, at[0, 0], at[0, 1], at[0, 2], at[0, 3])
+        at = np.empty((3, 5, m))  # sample, (p_cr, mu, alpha_0, beta_0, roll damping rate), vehicle
+        _conditions(0, g, block_same[b], q, rho, v, ca, cna, cma, cmq, clp, c, at[0, 0], at[0, 1], at[0, 2], at[0, 3], at[0, 4])
         for k in range(last_step[g] + 1):
             i = 2 * k
-            pcr, mu, al, be = at[0]
+            pcr, mu, al, be = at[0, 0], at[0, 1], at[0, 2], at[0, 3]
             for j in range(m):
                 gn = lateral_load_factor(al[j], be[j], p[j] / pcr[j], mu[j], cna[g, i], q[g, i], area[j], weight[j])
                 observe_step(ob, j, k, max_q_step[g], p[j], p0[j], pcr[j], gn, lock_floor)
@@ -123,19 +126,21 @@ def _roll_kernel(
             if k == last_step[g]:
                 break
             for h in (1, 2):
-                _conditions(i + h, g, block_same[b], q, rho, ca, cna, cma, cmq, c, at[h, 0], at[h, 1], at[h, 2], at[h, 3])
+                _conditions(
+                    i + h, g, block_same[b], q, rho, v, ca, cna, cma, cmq, clp, c, at[h, 0], at[h, 1], at[h, 2], at[h, 3], at[h, 4]
+                )
             n0, n1, n2 = cna[g, i], cna[g, i + 1], cna[g, i + 2]
             q0, q1, q2 = q[g, i], q[g, i + 1], q[g, i + 2]
             s0, s1, s2 = at[0], at[1], at[2]
             for j in range(m):
                 x = p[j]
-                k1 = _rate(x, s0[0, j], s0[1, j], s0[2, j], s0[3, j], n0, dy[j], q0, area[j], roll_inertia[j])
+                k1 = _rate(x, s0[0, j], s0[1, j], s0[2, j], s0[3, j], s0[4, j], n0, dy[j], q0, area[j], roll_inertia[j])
                 x1 = x + 0.5 * dt * k1
-                k2 = _rate(x1, s1[0, j], s1[1, j], s1[2, j], s1[3, j], n1, dy[j], q1, area[j], roll_inertia[j])
+                k2 = _rate(x1, s1[0, j], s1[1, j], s1[2, j], s1[3, j], s1[4, j], n1, dy[j], q1, area[j], roll_inertia[j])
                 x2 = x + 0.5 * dt * k2
-                k3 = _rate(x2, s1[0, j], s1[1, j], s1[2, j], s1[3, j], n1, dy[j], q1, area[j], roll_inertia[j])
+                k3 = _rate(x2, s1[0, j], s1[1, j], s1[2, j], s1[3, j], s1[4, j], n1, dy[j], q1, area[j], roll_inertia[j])
                 x3 = x + dt * k3
-                k4 = _rate(x3, s2[0, j], s2[1, j], s2[2, j], s2[3, j], n2, dy[j], q2, area[j], roll_inertia[j])
+                k4 = _rate(x3, s2[0, j], s2[1, j], s2[2, j], s2[3, j], s2[4, j], n2, dy[j], q2, area[j], roll_inertia[j])
                 p[j] = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             at[0] = at[2]
         for j in range(m):
@@ -175,7 +180,7 @@ def integrate_roll(
     order, lo, hi, same = _blocks(traj, per_vehicle)
     obs = new_observations(n)
     _roll_kernel(
-        flight.q_psf, flight.rho_slug_ft3, flight.ca, flight.cna, flight.cma, flight.cmq,
+        flight.q_psf, flight.rho_slug_ft3, flight.v_ft_s, flight.ca, flight.cna, flight.cma, flight.cmq, flight.clp,
         last_step, max_q_step, dt, traj, order, lo, hi, same, per_vehicle, lock_floor, obs, history,
     )  # fmt: skip
     return RollResult.from_observations(obs, dt, max_q_step[traj], history if keep_history else None)

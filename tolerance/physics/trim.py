@@ -80,6 +80,13 @@ def roll_acceleration(alpha_t, cna, dy, q, area, roll_inertia):
 
 
 @equation
+def roll_damping_rate(clp, d, v, q, area, roll_inertia):
+    """d(p_dot)/dp of roll damping, L = C_lp (p d / 2V) q S d over I_x, 1/s (<= 0). Not in
+    the paper's program (no roll damping there); here so that both models carry C_lp."""
+    return clp * d / (2.0 * v) * q * area * d / roll_inertia
+
+
+@equation
 def lateral_load_factor(alpha0, beta0, lam, mu, cna, q, area, weight):
     """g_N = C_N_alpha |delta_T| q S / W with |delta_T| = |R| |delta_0|  (Eq. 22), g."""
     trim = np.sqrt(amplification_squared(lam, mu) * (alpha0 * alpha0 + beta0 * beta0))

@@ -183,7 +183,7 @@ def sixdof_agreement(run: RunData) -> str:
     if run.sixdof is None:
         return "This run made no 6-DOF check (sixdof.samples = 0)."
     shares = agreement(run.sixdof) if "selection" in run.sixdof else {"all": float(run.sixdof["agree"].mean())}
-    return "Class agreement: " + ", ".join(f"{k} {100 * v:.1f}%" for k, v in shares.items() if v is not None) + "."
+    return "Class agreement: " + ", ".join(f"{k.replace('_', ' ')} {100 * v:.1f}%" for k, v in shares.items() if v is not None) + "."
 
 
 def build_report(run_dir: Path, out: Path | None = None) -> dict:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from tolerance.units import FT_PER_M
 
@@ -60,7 +60,7 @@ class AeroRow(Spec):
     cna_per_rad: Positive = Field(description="C_N_alpha, normal-force slope")
     cma_per_rad: float = Field(lt=0, description="C_m_alpha, pitching-moment slope (< 0: stable)")
     cmq_per_rad: float = Field(le=0, description="C_mq, pitch damping per (q d / 2V)")
-    clp_per_rad: float = Field(0.0, le=0, description="C_lp, roll damping per (p d / 2V) (6-DOF only)")
+    clp_per_rad: float = Field(0.0, le=0, description="C_lp, roll damping per (p d / 2V)")
 
 
 class Aero(Spec):
@@ -198,3 +198,17 @@ class VehicleConfig(Spec):
     asymmetry: Asymmetry = Field(default_factory=Asymmetry)
     numerics: Numerics = Field(default_factory=Numerics)
     classifier: Classifier = Field(default_factory=Classifier)
+
+    @model_validator(mode="after")
+    def _a_run_to_make(self) -> VehicleConfig:
+        if self.numerics.end_altitude_ft >= self.entry.altitude_ft:
+            raise ValueError(
+                f"numerics.end_altitude_ft ({self.numerics.end_altitude_ft}) must be below entry.altitude_ft "
+                f"({self.entry.altitude_ft}): the run would end before it starts"
+            )
+        if self.numerics.max_time_s < 2 * self.numerics.roll_step_s:
+            raise ValueError(
+                f"numerics.max_time_s ({self.numerics.max_time_s}) must allow at least two roll steps "
+                f"of numerics.roll_step_s ({self.numerics.roll_step_s})"
+            )
+        return self
