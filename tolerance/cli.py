@@ -40,17 +40,14 @@ def _finite(d: dict) -> dict:
 
 def write_table(frame, path: Path) -> None:
     """Write parquet or CSV by suffix, atomically (a temporary file renamed into place)."""
+    from tolerance.campaign.store import atomic_write
+
     suffix = path.suffix.lower()
     if suffix not in (".parquet", ".csv"):
         raise SpecError(f"--out {path}: the file must end in .parquet or .csv")
     if not path.parent.exists():
         raise SpecError(f"--out {path}: folder {path.parent} does not exist")
-    tmp = path.with_name(f".{path.name}.tmp")
-    try:
-        frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False)
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False))
 
 
 def _config(args) -> VehicleConfig:

@@ -20,7 +20,7 @@ import pandas as pd
 from tolerance.batch import Batch, atmosphere_of, flight_conditions, make_batch
 from tolerance.physics import criteria
 from tolerance.physics.classify import is_held
-from tolerance.physics.roll import rotate_to_offset_frame
+from tolerance.physics.roll import turn_about_x
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 from tolerance.units import RAD_PER_DEG
@@ -41,17 +41,18 @@ class Critical:
 
 
 def _offset_frame(config: VehicleConfig) -> tuple[float, float]:
+    """(|c.g. offset|, its angle from +Y toward +Z)."""
     a = config.asymmetry
-    offset, _, _ = rotate_to_offset_frame(a.cg_offset_y_ft, a.cg_offset_z_ft, 0.0, 0.0)
-    if float(offset) == 0.0:
+    offset = float(np.hypot(a.cg_offset_y_ft, a.cg_offset_z_ft))
+    if offset == 0.0:
         raise SpecError("`asymmetry.cg_offset_y_ft`/`cg_offset_z_ft`: a critical asymmetry needs a nonzero c.g. offset")
-    return float(offset), float(np.arctan2(a.cg_offset_z_ft, a.cg_offset_y_ft))
+    return offset, float(np.arctan2(a.cg_offset_z_ft, a.cg_offset_y_ft))
 
 
 def _body_moments(angle: float, cm0_offset: np.ndarray, cn0_offset: np.ndarray) -> dict[str, np.ndarray]:
     """Trim moments in body axes from those in the offset frame (the inverse rotation)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return {"asymmetry.cm0": c * cm0_offset - s * cn0_offset, "asymmetry.cn0": s * cm0_offset + c * cn0_offset}
+    cm0, cn0 = turn_about_x(cm0_offset, cn0_offset, -angle)
+    return {"asymmetry.cm0": cm0, "asymmetry.cn0": cn0}
 
 
 def criterion_at_max_q(config: VehicleConfig) -> dict[str, float]:

@@ -25,6 +25,7 @@ from tolerance.physics import sixdof as six
 from tolerance.physics.aero import AeroTables
 from tolerance.physics.atmosphere import AtmosphereTable, tabulate_distinct
 from tolerance.physics.observe import RollResult
+from tolerance.physics.roll import turn_about_x
 from tolerance.physics.trajectory import TABLE_MARGIN_FT, FlightConditions
 from tolerance.units import RAD_PER_DEG
 
@@ -33,8 +34,7 @@ def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, Atm
     """The physics inputs of a batch: entry states (n, 13), vehicles, aero tables (n rows),
     atmosphere tables."""
     mass = batch.config.mass
-    end = batch.config.numerics.end_altitude_ft
-    table, atm = tabulate_distinct(atmosphere_of(batch, np.arange(batch.n)), batch.n, min(end, 0.0) - TABLE_MARGIN_FT,
+    table, atm = tabulate_distinct(atmosphere_of(batch, np.arange(batch.n)), batch.n, -TABLE_MARGIN_FT,
                                    float(batch["entry.altitude_ft"].max()) + TABLE_MARGIN_FT)  # fmt: skip
     pitch = batch["mass.pitch_inertia_slug_ft2"]
     yaw = batch["mass.yaw_inertia_slug_ft2"] if mass.yaw_inertia_slug_ft2 is not None else pitch
@@ -128,9 +128,8 @@ def _roll_stride(batch: Batch) -> int:
 
 def _history_table(one: Batch, h: np.ndarray) -> pd.DataFrame:
     angle = float(np.arctan2(one["asymmetry.cg_offset_z_ft"][0], one["asymmetry.cg_offset_y_ft"][0]))
-    c, s = np.cos(angle), np.sin(angle)
     u, v, w = h[:, six.H_AUX + six.A_U], h[:, six.H_AUX + six.A_VB], h[:, six.H_AUX + six.A_W]
-    v_off, w_off = c * v + s * w, -s * v + c * w
+    v_off, w_off = turn_about_x(v, w, angle)
     speed = h[:, six.H_AUX + six.A_V]
     p, pcr = h[:, six.H_STATE + 10], h[:, six.H_PCR]
     return pd.DataFrame(

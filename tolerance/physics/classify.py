@@ -7,9 +7,9 @@ With ratio = |p| / p_cr (either sign of p; resonance is at ratio 1), through max
     rate simply stayed above p_cr);
   - ratio at max q above `supercritical_ratio`: SUPERCRITICAL (roll-up ahead of p_cr);
   - otherwise PERSISTENT_LOCKIN (riding the resonance at max q).
-- not held, and p changed sign at some time: ROLL_THROUGH_ZERO (rapid roll-down);
+- not held, and p changed sign by max q: ROLL_THROUGH_ZERO (rapid roll-down);
 - not held, near resonance (lock_floor <= ratio <= 1/lock_floor) for `breakout_dwell_s` or
-  more: BREAKOUT (transient lock-in, then lost before max q);
+  more in all by max q: BREAKOUT (transient lock-in, then lost before max q);
 - not held, but reached resonance: TRANSIENT (passed through and moved on);
 - otherwise NO_RESONANCE.
 """

@@ -35,10 +35,10 @@ def observe_step(obs, v, k, max_q_step, p, p0, pcr, gn, lock_floor):
         low = (ratio < lock_floor) & (obs[FIRST_LOW, v] < 0.0)
         obs[FIRST_LOW, v] = k if low else obs[FIRST_LOW, v]
         obs[DWELL, v] += 1.0 if (lock_floor <= ratio) & (ratio * lock_floor <= 1.0) else 0.0
+        obs[SIGN_CHANGE, v] = 1.0 if p * p0 < 0.0 else obs[SIGN_CHANGE, v]
         if k == max_q_step:
             obs[P_MAX_Q, v] = p
             obs[PCR_MAX_Q, v] = pcr
-    obs[SIGN_CHANGE, v] = 1.0 if p * p0 < 0.0 else obs[SIGN_CHANGE, v]
     obs[MAX_GN, v] = max(obs[MAX_GN, v], gn)
 
 
@@ -50,7 +50,7 @@ class RollResult:
     dwell_s : time by max q with lock_floor <= |p|/p_cr <= 1/lock_floor (near resonance)
     min_ratio : min |p|/p_cr from t = 0 through max q (early p_cr ~ 0, so this is the closest
         approach to resonance from first resonance on)
-    sign_change : p changed sign at some step
+    sign_change : p changed sign by max q
     p_max_q_rad_s, p_cr_max_q_rad_s : at max q; max_load_factor_g : over the whole run
     t_max_q_s : (n,); p_history : (n, n_steps) rad/s or None, every step_s."""
 

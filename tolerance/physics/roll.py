@@ -52,15 +52,18 @@ class RollVehicles:
     p0_rad_s: np.ndarray
 
 
+def turn_about_x(y, z, angle):
+    """The (y, z) components of a vector in axes turned by `angle` about X (from +Y toward +Z)."""
+    c, s = np.cos(angle), np.sin(angle)
+    return c * y + s * z, -s * y + c * z
+
+
 def rotate_to_offset_frame(dy, dz, cm0, cn0):
     """Rotate about X so the c.g. offset lies along +Y (the paper: 'a simple rotation of the
     axes'). The trim-moment vector (C_m0 about Y, C_n0 about Z) turns with it.
     Returns (|offset|, C_m0', C_n0'), arrays of the broadcast shape."""
     dy, dz, cm0, cn0 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (dy, dz, cm0, cn0)))
-    offset = np.hypot(dy, dz)
-    angle = np.arctan2(dz, dy)
-    c, s = np.cos(angle), np.sin(angle)
-    return offset, c * cm0 + s * cn0, -s * cm0 + c * cn0
+    return (np.hypot(dy, dz), *turn_about_x(cm0, cn0, np.arctan2(dz, dy)))
 
 
 @njit(cache=True, error_model="numpy")

@@ -57,7 +57,7 @@ class FlightConditions:
         return np.argmax(np.where(valid, self.q_psf, -np.inf), axis=1)
 
 
-TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far beyond the entry and end altitudes
+TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far below the ground and above the entry
 
 
 @njit(cache=True, error_model="numpy")
@@ -116,7 +116,7 @@ def point_mass_trajectory(
     Density and speed of sound come from tables of each distinct atmosphere every 10 ft."""
     h0 = np.ascontiguousarray(altitude_ft, dtype=float)
     n = h0.size
-    table, index = tabulate_distinct(atmosphere, n, min(end_altitude_ft, 0.0) - TABLE_MARGIN_FT,
+    table, index = tabulate_distinct(atmosphere, n, -TABLE_MARGIN_FT,
                                      float(h0.max()) + TABLE_MARGIN_FT)  # fmt: skip
     out = np.empty((n, int(np.floor(max_time_s / step_s + 1e-9)) + 1, 5))
     last = np.zeros(n, dtype=np.int64)
