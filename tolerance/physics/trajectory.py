@@ -81,6 +81,9 @@ def _kernel(h0, v0, gamma0, mass, area, nodes, ca, atm, log_rho, sound, t_h0, t_
         h, v, g = h0[j], v0[j], gamma0[j]
         alive = h > end
         for k in range(out.shape[1]):
+            if not alive and k > 1:  # frozen: repeat the last sample
+                out[j, k] = out[j, k - 1]
+                continue
             if k > 0 and alive:
                 a1, b1, c1 = _rates(h, v, g, *args)
                 a2, b2, c2 = _rates(h + 0.5 * step * a1, v + 0.5 * step * b1, g + 0.5 * step * c1, *args)
