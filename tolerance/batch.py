@@ -22,9 +22,16 @@ from tolerance.specs.vehicle import VehicleConfig, numeric_fields
 from tolerance.units import RAD_PER_DEG
 
 AERO_COEFFICIENTS = {"ca": "ca", "cna": "cna_per_rad", "cma": "cma_per_rad", "cmq": "cmq_per_rad", "clp": "clp_per_rad"}
-# Fields a trajectory depends on (prefixes): vehicles that share all of them share one.
+# Fields the flight conditions of a vehicle depend on (prefixes): vehicles that share all of
+# them share one row of FlightConditions (its trajectory and coefficient histories).
 TRAJECTORY_FIELDS = ("mass.mass_slug", "mass.reference_area_ft2", "entry.velocity_ft_s",
                      "entry.flight_path_angle_deg", "entry.altitude_ft", "aero.", "atmosphere.", "earth.")  # fmt: skip
+
+
+def _drives_point_mass(path: str) -> bool:
+    """A field the point-mass integration itself uses: all but the aero slopes, which only
+    enter the coefficient histories along the trajectory."""
+    return path.startswith(TRAJECTORY_FIELDS) and (not path.startswith("aero.") or path.endswith(".ca"))
 
 
 @dataclass(frozen=True)
@@ -41,15 +48,24 @@ class Batch:
     def __getitem__(self, path: str) -> np.ndarray:
         return self.columns[path]
 
-    @cached_property
-    def trajectory_groups(self) -> tuple[np.ndarray, np.ndarray]:
-        """(index of each group's first vehicle, group of each vehicle)."""
-        keys = [p for p, v in self.columns.items() if p.startswith(TRAJECTORY_FIELDS) and np.ptp(v) > 0]
+    def _groups(self, selects) -> tuple[np.ndarray, np.ndarray]:
+        """(index of each group's first vehicle, group of each vehicle) over the fields `selects`."""
+        keys = [p for p, v in self.columns.items() if selects(p) and np.ptp(v) > 0]
         if not keys:
             return np.zeros(1, dtype=np.int64), np.zeros(self.n, dtype=np.int64)
         table = np.stack([self.columns[k] for k in keys], axis=1)
         _, first, inverse = np.unique(table, axis=0, return_index=True, return_inverse=True)
         return first, inverse.reshape(-1)
+
+    @cached_property
+    def trajectory_groups(self) -> tuple[np.ndarray, np.ndarray]:
+        """Groups of vehicles with the same flight conditions (the rows of FlightConditions)."""
+        return self._groups(lambda p: p.startswith(TRAJECTORY_FIELDS))
+
+    @cached_property
+    def point_mass_groups(self) -> tuple[np.ndarray, np.ndarray]:
+        """Groups of vehicles that fly the same point-mass trajectory."""
+        return self._groups(_drives_point_mass)
 
     @property
     def on_base_trajectory(self) -> bool:
@@ -104,24 +120,30 @@ def earth_of(batch: Batch) -> Earth:
 
 
 def flight_conditions(batch: Batch, step_s: float | None = None) -> FlightConditions:
-    """Point-mass trajectories of the batch's distinct groups, sampled every `step_s`
-    (default: half the roll step, the grid of the analytical program's RK4)."""
+    """Flight conditions of the batch's trajectory groups, sampled every `step_s` (default:
+    half the roll step, the grid of the analytical program's RK4). Each distinct point-mass
+    trajectory is integrated once; groups that differ only in their aero slopes share it."""
     rows, _ = batch.trajectory_groups
     numerics = batch.config.numerics
     step_s = 0.5 * numerics.roll_step_s if step_s is None else step_s
-    return point_mass_trajectory(
-        altitude_ft=batch["entry.altitude_ft"][rows],
-        velocity_ft_s=batch["entry.velocity_ft_s"][rows],
-        flight_path_angle_rad=batch["entry.flight_path_angle_deg"][rows] * RAD_PER_DEG,
-        mass_slug=batch["mass.mass_slug"][rows],
-        area_ft2=batch["mass.reference_area_ft2"][rows],
-        aero=aero_tables(batch, rows),
-        atmosphere=atmosphere_of(batch, rows),
+    groups = batch.take(rows)
+    first, inverse = groups.point_mass_groups
+    flight = point_mass_trajectory(
+        altitude_ft=groups["entry.altitude_ft"][first],
+        velocity_ft_s=groups["entry.velocity_ft_s"][first],
+        flight_path_angle_rad=groups["entry.flight_path_angle_deg"][first] * RAD_PER_DEG,
+        mass_slug=groups["mass.mass_slug"][first],
+        area_ft2=groups["mass.reference_area_ft2"][first],
+        aero=aero_tables(groups, first),
+        atmosphere=atmosphere_of(groups, first),
         earth=earth_of(batch),
         step_s=step_s,
         max_time_s=numerics.max_time_s,
         end_altitude_ft=numerics.end_altitude_ft,
     )
+    if first.size == rows.size:
+        return flight
+    return flight.regroup(inverse, aero_tables(groups, np.arange(groups.n)))
 
 
 def roll_vehicles(batch: Batch) -> RollVehicles:

@@ -166,3 +166,17 @@ def test_roll_damping_alone_decays_the_roll_rate(reference):
     # reaches 3 /s and p ~ 1e-12)
     through = int(result.t_max_q_s[0] / result.step_s) + 1
     assert np.allclose(np.log(p[:through]), log_expected[:through], rtol=0, atol=1e-6)
+
+
+def test_vehicles_that_differ_in_aero_slopes_share_their_point_mass_trajectory(reference):
+    """A tolerance on C_N_alpha leaves the trajectory alone: it is integrated once, and each
+    vehicle's outcome is what it gets alone."""
+    cna = np.array([0.6, 0.67, 0.75])
+    batch = make_batch(reference, {"aero.table.0.cna_per_rad": cna, "asymmetry.cn0": np.full(3, 3e-4)})
+    assert batch.trajectory_groups[0].size == 3 and batch.point_mass_groups[0].size == 1
+    together = analytical.outcomes(batch)
+    for i in range(3):
+        alone = analytical.outcomes(batch.take(np.array([i])))
+        pd.testing.assert_frame_equal(together.iloc[i : i + 1].reset_index(drop=True), alone)
+    assert together["p_cr_max_q_rad_s"].nunique() == 1  # p_cr does not depend on C_N_alpha
+    assert together["delta_p_max_q_rad_s"].nunique() == 3

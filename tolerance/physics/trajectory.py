@@ -8,7 +8,7 @@ thread); each stops at the end altitude.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numba import njit, prange
@@ -51,12 +51,19 @@ class FlightConditions:
     def t_s(self) -> np.ndarray:
         return np.arange(self.h_ft.shape[1]) * self.step_s
 
+    def regroup(self, index: np.ndarray, aero: AeroTables) -> FlightConditions:
+        """Rows `index` of these trajectories, with the coefficient histories of `aero` (one
+        table per new row) along them."""
+        taken = {name: getattr(self, name)[index] for name in ("h_ft", "v_ft_s", "gamma_rad", "rho_slug_ft3", "q_psf", "mach", "last")}
+        return replace(self, **taken, **{name: aero.at(name, taken["mach"]) for name in COEFFICIENTS})
+
     def max_q_index(self) -> np.ndarray:
         """Index of maximum dynamic pressure within each valid span, shape (n_traj,)."""
         valid = np.arange(self.q_psf.shape[1]) <= self.last[:, None]
         return np.argmax(np.where(valid, self.q_psf, -np.inf), axis=1)
 
 
+COEFFICIENTS = ("ca", "cna", "cma", "cmq", "clp")
 TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far below the ground and above the entry
 
 
@@ -138,6 +145,6 @@ def point_mass_trajectory(
         rho_slug_ft3=rho,
         q_psf=0.5 * rho * v * v,
         mach=mach,
-        **{name: aero.at(name, mach) for name in ("ca", "cna", "cma", "cmq", "clp")},
+        **{name: aero.at(name, mach) for name in COEFFICIENTS},
         last=last,
     )
