@@ -19,11 +19,8 @@ EXIT_USAGE = 2
 
 
 def _jsonable(value):
-    if isinstance(value, (np.generic,)):
-        return value.item()
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return str(value)
+    """numpy scalars as Python ones (np.bool_ and the integers are not JSON types); else str."""
+    return value.item() if isinstance(value, np.generic) else str(value)
 
 
 def emit(args: argparse.Namespace, payload: dict, lines: list[str]) -> None:
@@ -35,6 +32,7 @@ def emit(args: argparse.Namespace, payload: dict, lines: list[str]) -> None:
 
 
 def _finite(d: dict) -> dict:
+    """NaN and inf as null (JSON has neither)."""
     return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in d.items()}
 
 
