@@ -49,6 +49,11 @@ def _offset_frame(config: VehicleConfig) -> tuple[float, float]:
     return offset, float(np.arctan2(a.cg_offset_z_ft, a.cg_offset_y_ft))
 
 
+def _spin(config: VehicleConfig) -> float:
+    """The sign of the initial roll rate (+1 for none): the out-of-plane branch mirrors with it."""
+    return float(np.sign(config.entry.roll_rate_rad_s)) or 1.0
+
+
 def _body_moments(angle: float, cm0_offset: np.ndarray, cn0_offset: np.ndarray) -> dict[str, np.ndarray]:
     """Trim moments in body axes from those in the offset frame (the inverse rotation)."""
     cm0, cn0 = turn_about_x(cm0_offset, cn0_offset, -angle)
@@ -69,7 +74,7 @@ def criterion_at_max_q(config: VehicleConfig) -> dict[str, float]:
                                   m.pitch_inertia_slug_ft2, m.roll_inertia_slug_ft2)  # fmt: skip
     beta0 = criteria.in_plane_critical_product(xi, eta, gamma, at["cna"]) / offset
     alpha0 = criteria.out_of_plane_critical_product(xi, eta, gamma, at["cna"]) / offset
-    spin = np.sign(config.entry.roll_rate_rad_s) or 1.0
+    spin = _spin(config)
     d = m.reference_length_ft
     return {
         "cn0": float(criteria.cn0_from_beta0(beta0, at["ca"], offset, at["cma"], d)),
@@ -88,7 +93,7 @@ def critical_asymmetry(config: VehicleConfig, plane: str, evaluate: Evaluate, re
         raise SpecError(f"plane must be 'in' or 'out', got {plane!r}")
     offset, angle = _offset_frame(config)
     closed_form = criterion_at_max_q(config)
-    spin = np.sign(config.entry.roll_rate_rad_s) or 1.0
+    spin = _spin(config)
     if plane == "in":  # from beta_0 = 0 at max q: no in-plane drive
         coefficient, lo = "cn0", closed_form["ca_max_q"] * offset / config.mass.reference_length_ft
 

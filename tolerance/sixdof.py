@@ -74,14 +74,10 @@ def max_q_time(flight: FlightConditions) -> np.ndarray:
     return (i + shift) * flight.step_s
 
 
-def _flight(batch: Batch) -> FlightConditions:
-    return flight_conditions(batch)
-
-
 def integrate(batch: Batch, history_stride: int = 0, flight: FlightConditions | None = None) -> six.SixDofRun:
     """The 6-DOF run of a batch; `flight` may be given when already computed for its trajectory groups."""
     numerics = batch.config.numerics
-    flight = _flight(batch) if flight is None else flight
+    flight = flight_conditions(batch) if flight is None else flight
     dt = numerics.sixdof_step_s
     state0, vehicles, aero, table = inputs(batch)
     return six.integrate_sixdof(
@@ -115,7 +111,7 @@ def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFra
 def simulate(batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:
     """History (see history()) and outcome row of one vehicle of the batch, from one run."""
     one = batch.take(np.array([index]))
-    flight = _flight(one)
+    flight = flight_conditions(one)
     out = integrate(one, _roll_stride(one), flight)
     result = RollResult.from_observations(out.obs, out.step_s, out.max_q_step)
     return _history_table(one, out.history[0]), outcome_table(one, result).iloc[0]

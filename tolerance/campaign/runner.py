@@ -168,6 +168,7 @@ def run_campaign(
         if client is not None:
             client.close()
     overall = tables[tables["table"] == "overall"].iloc[0]
+    total_s = time.perf_counter() - started
     manifest.update(
         status="complete",
         lockin={k: float(overall[k]) for k in ("n", "n_lockin", "p_lockin", "ci_low", "ci_high")},
@@ -177,9 +178,9 @@ def run_campaign(
             "chunks_wall_s": t_chunks - started,
             "aggregate_s": t_tables - t_chunks,
             "sixdof_s": t_sixdof - t_tables,
-            "total_s": time.perf_counter() - started,
+            "total_s": total_s,
         },
-        vehicles_per_s=campaign.samples / (time.perf_counter() - started),
+        vehicles_per_s=campaign.samples / total_s,
         peak_rss_mb=max(resource.getrusage(who).ru_maxrss for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN)) / 1024,
     )
     store.write_json(manifest, run_dir / store.MANIFEST)
