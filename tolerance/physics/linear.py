@@ -22,8 +22,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
 from tolerance.physics.roll import RollVehicles, turn_about_x
 from tolerance.physics.trajectory import FlightConditions
@@ -121,10 +122,10 @@ def flight_fields(q, v, ca, cna, cma, cmq, clp):
     return (cna - ca) * qv, cma * q, cmq * qv, ca * q, q, cna * q, clp * qv, np.sqrt(-cma * q)
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def _flight_table(q, v, ca, cna, cma, cmq, clp, table):
-    """table[g, i] = the F_* of trajectory g at sample i, trajectories over the cores."""
-    for g in prange(q.shape[0]):
+@block_kernel
+def _flight_table(first, stop, q, v, ca, cna, cma, cmq, clp, table):
+    """table[g, i] = the F_* of trajectory g at sample i, for g in [first, stop)."""
+    for g in range(first, stop):
         for i in range(q.shape[1]):
             f = flight_fields(q[g, i], v[g, i], ca[g, i], cna[g, i], cma[g, i], cmq[g, i], clp[g, i])
             for r in range(N_FLIGHT):
@@ -141,7 +142,8 @@ def flight_table(flight: FlightConditions) -> np.ndarray:
     """(n_traj, n_samples, N_FLIGHT): the flight conditions F_* at every sample, the fields of
     one sample contiguous (a vehicle's row is read by a gathered load)."""
     table = np.empty(flight.q_psf.shape + (N_FLIGHT,))
-    _flight_table(flight.q_psf, flight.v_ft_s, flight.ca, flight.cna, flight.cma, flight.cmq, flight.clp, table)
+    run_blocks(_flight_table, table.shape[0], flight.q_psf, flight.v_ft_s, flight.ca, flight.cna, flight.cma, flight.cmq,
+               flight.clp, table)  # fmt: skip
     return table
 
 
@@ -262,11 +264,13 @@ def _observe(ob, j, k, max_q_step, x, now, p0, last, top, lock_floor):
     top[j] = max(top[j], abs(x[4, j])) if running else top[j]
 
 
-@njit(parallel=True, cache=True, error_model="numpy", fastmath={"contract"})
+@block_kernel(fastmath={"contract"})
 def _linear_kernel(
-    table, sample_dt, dt, traj, order, last_step, max_q_step, const, state, lock_floor, obs, max_roll_rate, history,
+    first, stop, table, sample_dt, dt, traj, order, last_step, max_q_step, const, state, lock_floor, obs, max_roll_rate,
+    history,
 ):  # fmt: skip
-    """state : (5, n) rows Re delta, Im delta, Re Omega, Im Omega, p at entry; history :
+    """The vehicles order[b BLOCK : (b + 1) BLOCK] of the blocks b in [first, stop). state :
+    (5, n) rows Re delta, Im delta, Re Omega, Im Omega, p at entry; history :
     (n, n_steps + 1, N_HIST) every step (columns H_*), or empty.
 
     A block's vehicles live in the rows of one workspace of BLOCK columns: every access in the
@@ -274,8 +278,7 @@ def _linear_kernel(
     them independent and vectorises without runtime alias checks. (Contracting a * b + c into
     one rounding is the only licence taken with floating point.)"""
     keep = history.shape[0] == order.size
-    n_blocks = (order.size + BLOCK - 1) // BLOCK
-    for b in prange(n_blocks):
+    for b in range(first, stop):
         vs = order[b * BLOCK : min((b + 1) * BLOCK, order.size)]
         m = vs.size
         work = np.zeros((N_WORK, BLOCK))
@@ -285,7 +288,13 @@ def _linear_kernel(
         tr = np.empty(m, dtype=np.int64)
         for j in range(m):
             tr[j], last[j], mqs[j] = traj[vs[j]], last_step[vs[j]], max_q_step[vs[j]]
-            c[:, j], x[:, j], ob[:, j] = const[:, vs[j]], state[:, vs[j]], obs[:, vs[j]]
+            # by loops: a slice assignment compiles numba's shape-mismatch message (2-3 s cold)
+            for r in range(N_CONST):
+                c[r, j] = const[r, vs[j]]
+            for r in range(5):
+                x[r, j] = state[r, vs[j]]
+            for r in range(N_OBS):
+                ob[r, j] = obs[r, vs[j]]
             p0[j] = x[4, j]
         same = np.all(tr == tr[0])
         lo_q, hi_q, n_steps = int(mqs[:m].min()), int(mqs[:m].max()), int(last[:m].max())
@@ -320,7 +329,9 @@ def _linear_kernel(
                 for j in range(m):
                     _advance(x, j, now, _column(f_mid, j), _column(f_end, j), c, dt)
         for j in range(m):
-            obs[:, vs[j]], max_roll_rate[vs[j]] = ob[:, j], top[j]
+            for r in range(N_OBS):
+                obs[r, vs[j]] = ob[r, j]
+            max_roll_rate[vs[j]] = top[j]
 
 
 @dataclass(frozen=True)
@@ -357,8 +368,9 @@ def integrate_linear(
     history = np.zeros((n, int(last_step.max()) + 1, N_HIST) if keep_history else (0, 0, N_HIST))
     obs, top = new_observations(n), np.zeros(n)
     order = np.argsort(traj, kind="stable")  # neighbours in a block read the same trajectory rows
-    _linear_kernel(flight_table(flight), flight.step_s, step_s, traj, order, last_step, max_q_step,
-                   vehicle_constants(vehicles), entry_rows(start, vehicles), lock_floor, obs, top, history)  # fmt: skip
+    run_blocks(_linear_kernel, -(-n // BLOCK), flight_table(flight), flight.step_s, step_s, traj, order, last_step,
+               max_q_step, vehicle_constants(vehicles), entry_rows(start, vehicles), lock_floor, obs, top,
+               history)  # fmt: skip
     result = RollResult.from_observations(obs, step_s, max_q_step, history[:, :, H_P] if keep_history else None)
     return LinearRun(result, top, history if keep_history else None)
 

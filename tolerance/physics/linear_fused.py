@@ -21,9 +21,10 @@ step of the highest sample so far is settled, and a later, higher sample can onl
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tolerance.physics import observe
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.linear import (
     BLOCK,
     F_Q,
@@ -218,24 +219,22 @@ def _between(tw, o, j, slot, w):
 # Compiled without contraction, unlike linear._linear_kernel: a kernel's fastmath flags reach the
 # functions it inlines, and the trajectory's (trajectory.py) must keep their own arithmetic for
 # its samples to be those of the stored path; the linear model's helpers carry their own flags.
-@njit(parallel=True, cache=True, error_model="numpy")
+@block_kernel
 def _fused_kernel(
-    h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, dt, const, state, lock_floor, tw,
-    obs, max_q, max_roll_rate, stiffness,
+    first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, dt, const, state,
+    lock_floor, tw, obs, max_q, max_roll_rate, stiffness,
 ):  # fmt: skip
     """RK4 of each vehicle's point-mass trajectory (the arguments up to n_samples as
     PointMasses.arguments, sample step constants[5]) and of its angular motion and p (linear
-    step dt; const, state as linear._linear_kernel takes them), vehicle i in block i // BLOCK:
-    into obs[:, i], its max-q step max_q[i], its largest |p| max_roll_rate[i] and the peak of
-    -C_m_alpha q along its trajectory stiffness[i]. tw : (n_blocks * N_TRAJ * BLOCK,) the
-    blocks' trajectories."""
+    step dt; const, state as linear._linear_kernel takes them), vehicle i in block i // BLOCK,
+    for the blocks [first, stop): into obs[:, i], its max-q step max_q[i], its largest |p|
+    max_roll_rate[i] and the peak of -C_m_alpha q along its trajectory stiffness[i].
+    tw : (n_blocks * N_TRAJ * BLOCK,) the blocks' trajectories."""
     sample_dt = constants[5]
-    for b in prange(-(-h0.size // BLOCK)):
+    for b in range(first, stop):
         o, lo = b * N_TRAJ * BLOCK, b * BLOCK
         m = min(BLOCK, h0.size - lo)
-        # Local arrays of their own, one a line, copied by loops: a view or an unpacked tuple of
-        # arrays keeps numba from marking the arguments free of aliasing, and then the RK4 loops
-        # do not vectorise (rule 1 of docs/batched-kernels.md; scripts/prange_aliases.py).
+        # Local arrays of their own, one a line, copied by loops (rule 1 of docs/batched-kernels.md).
         c = np.zeros((N_CONST, BLOCK))
         x = np.zeros((N_STATE, BLOCK))
         ob = np.zeros((N_OBS, BLOCK))
@@ -322,6 +321,8 @@ def integrate_linear_fused(entries: PointMasses, vehicles: RollVehicles, start: 
     n = entries.n
     obs, max_q = new_observations(n), np.zeros(n, dtype=np.int64)
     top, stiffness = np.zeros(n), np.zeros(n)
-    _fused_kernel(*entries.arguments, entries.n_samples, step_s, vehicle_constants(vehicles), entry_rows(start, vehicles),
-                  lock_floor, np.empty(-(-n // BLOCK) * N_TRAJ * BLOCK), obs, max_q, top, stiffness)  # fmt: skip
+    n_blocks = -(-n // BLOCK)
+    run_blocks(_fused_kernel, n_blocks, *entries.arguments, entries.n_samples, step_s, vehicle_constants(vehicles),
+               entry_rows(start, vehicles), lock_floor, np.empty(n_blocks * N_TRAJ * BLOCK), obs, max_q, top,
+               stiffness)  # fmt: skip
     return LinearRun(RollResult.from_observations(obs, step_s, max_q), top, None), stiffness

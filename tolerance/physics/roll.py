@@ -21,10 +21,10 @@ numba vectorises a loop over vehicles only when the compiler can tell its arrays
 these kernels (and trajectory._kernel) arrange by rules that each cost a factor of 2 to 5 when
 broken: a block's state is a flat argument indexed by `flat_index` (unsigned, so no test for
 negative indices; constant distances between rows), or a small array of fixed shape made in
-the block (observations); the block's body takes no view of an array, unpacks no tuple of
-arrays and reads no boolean from an array (numba then marks every argument as aliasing none);
-a loop stores `if c: a[i] = x`, never `a[i] = x if c else a[i]`, counts nothing into an int,
-and touches few rows (hence the loops apart and the slot number passed as a literal).
+the block (observations); the kernels' arguments are marked as aliasing none
+(tolerance.physics.block_kernels); a loop stores `if c: a[i] = x`, never
+`a[i] = x if c else a[i]`, counts nothing into an int, and touches few rows (hence the loops
+apart and the slot number passed as a literal).
 """
 
 from __future__ import annotations
@@ -32,9 +32,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tolerance.physics import observe
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
 from tolerance.physics.trajectory import (
     COEFFICIENTS,
@@ -255,20 +256,21 @@ def _stored_sample(work, o, m, i, s, same, g, q, rho, v, ca, cna, cma, cmq, clp)
             _set_terms(work, o, j, s, terms, q[t, i], ca[t, i])
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@block_kernel
 def _stored_kernel(
-    q, rho, v, ca, cna, cma, cmq, clp, last_step, max_q_step, dt, traj, order, block_lo, block_hi, block_same,
-    per_vehicle, lock_floor, fresh, work, obs, history,
+    first, stop, q, rho, v, ca, cna, cma, cmq, clp, last_step, max_q_step, dt, traj, order, block_lo, block_hi,
+    block_same, per_vehicle, lock_floor, fresh, work, obs, history,
 ):  # fmt: skip
-    """RK4 of p on stored flight conditions (rows traj[i] of q .. clp), into obs[:, i] and,
-    when history has a row per vehicle, history[i, k] = p at step k.
+    """RK4 of p on stored flight conditions (rows traj[i] of q .. clp) for the vehicles of
+    blocks [first, stop), into obs[:, i] and, when history has a row per vehicle,
+    history[i, k] = p at step k.
 
     Blocks order[block_lo[b]:block_hi[b]] share one max-q step; `block_same` marks those
     that also share one trajectory and mass properties. A vehicle past its trajectory's last
     step keeps p and adds no load factor: its figures through max q are complete, max q being
     at or before its last step. work : (n_blocks * N_STORED * BLOCK,) the blocks' rows."""
     keep = history.shape[0] == obs.shape[1]
-    for b in prange(block_lo.size):
+    for b in range(first, stop):
         o = b * N_STORED * BLOCK
         ob, members = np.empty((N_OBS, BLOCK)), np.empty(BLOCK, dtype=np.int64)
         m = block_hi[b] - block_lo[b]
@@ -354,21 +356,22 @@ def _sample(work, o, lo, m, k, s, again, drag, density, tables, nodes, cells, ai
         work[_ix(o, LAST, j)] += work[_ix(o, ALIVE, j)] if s > 0 else 0.0
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@block_kernel
 def _fused_kernel(
-    h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, per_vehicle, lock_floor, fresh, work,
-    obs, max_q_step,
+    first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, per_vehicle, lock_floor,
+    fresh, work, obs, max_q_step,
 ):  # fmt: skip
     """RK4 of each vehicle's point-mass trajectory (trajectory.advance, the arguments up to
-    n_samples as PointMasses.arguments) and of its p, vehicle i in block i // BLOCK, into
-    obs[:, i] and max_q_step[i]; work : (n_blocks * N_FUSED * BLOCK,) the blocks' rows.
+    n_samples as PointMasses.arguments) and of its p, vehicle i in block i // BLOCK, for the
+    blocks [first, stop), into obs[:, i] and max_q_step[i]; work : (n_blocks * N_FUSED * BLOCK,)
+    the blocks' rows.
 
     Max q is the first highest q of the valid samples, its step (i + 1) // 2 for sample i
     (at most the last step), as FlightConditions.max_q_index and integrate_roll have it: the
     observations are made as if every step were through max q, and copied aside after the
     step each new highest q belongs to; the load factor's maximum is the whole run's."""
     dt = 2.0 * constants[5]
-    for b in prange(-(-h0.size // BLOCK)):
+    for b in range(first, stop):
         o, lo = b * N_FUSED * BLOCK, b * BLOCK
         ob, aside = np.empty((N_OBS, BLOCK)), np.empty((N_OBS, BLOCK))
         members, again = np.empty(BLOCK, dtype=np.int64), np.empty(BLOCK, dtype=np.int64)
@@ -469,10 +472,10 @@ def integrate_roll(
     per_vehicle = vehicles.per_vehicle()
     order, lo, hi, same = _blocks(traj, max_q_step, per_vehicle)
     obs = new_observations(n)
-    _stored_kernel(
-        flight.q_psf, flight.rho_slug_ft3, flight.v_ft_s, flight.ca, flight.cna, flight.cma, flight.cmq, flight.clp,
-        last_step, max_q_step, dt, traj, order, lo, hi, same, per_vehicle, lock_floor, new_observations(1)[:, 0],
-        np.empty(lo.size * N_STORED * BLOCK), obs, history,
+    run_blocks(
+        _stored_kernel, lo.size, flight.q_psf, flight.rho_slug_ft3, flight.v_ft_s, flight.ca, flight.cna, flight.cma,
+        flight.cmq, flight.clp, last_step, max_q_step, dt, traj, order, lo, hi, same, per_vehicle, lock_floor,
+        new_observations(1)[:, 0], np.empty(lo.size * N_STORED * BLOCK), obs, history,
     )  # fmt: skip
     return RollResult.from_observations(obs, dt, max_q_step[traj], history if keep_history else None)
 
@@ -481,6 +484,7 @@ def integrate_roll_fused(entries: PointMasses, vehicles: RollVehicles, lock_floo
     """integrate_roll for vehicles that each fly their own point-mass trajectory, entry i
     for vehicle i (vehicles.traj unused), integrated alongside p without being stored."""
     obs, max_q_step = np.empty((N_OBS, entries.n)), np.zeros(entries.n, dtype=np.int64)
-    _fused_kernel(*entries.arguments, entries.n_samples, vehicles.per_vehicle(), lock_floor, new_observations(1)[:, 0],
-                  np.empty(-(-entries.n // BLOCK) * N_FUSED * BLOCK), obs, max_q_step)  # fmt: skip
+    n_blocks = -(-entries.n // BLOCK)
+    run_blocks(_fused_kernel, n_blocks, *entries.arguments, entries.n_samples, vehicles.per_vehicle(), lock_floor,
+               new_observations(1)[:, 0], np.empty(n_blocks * N_FUSED * BLOCK), obs, max_q_step)  # fmt: skip
     return RollResult.from_observations(obs, 2.0 * entries.step_s, max_q_step)

@@ -29,9 +29,10 @@ from dataclasses import dataclass, fields
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tolerance.physics.aero import AeroTables, lookup_row
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.atmosphere import AtmosphereTable, grid_cell, on_cell
 from tolerance.physics.elementary import EXP_SMALL_MAX, atan2_upper, exp_small
 from tolerance.physics.observe import N_OBS, P_MAX_Q, PCR_MAX_Q, new_observations, observe_step
@@ -397,13 +398,13 @@ def _fly(
         last[vs[j]], max_q_step[vs[j]] = final[j], mq[j]
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
+@block_kernel
 def _sixdof_kernel(
-    state0, par, coef, nodes, atm, log_rho, rho, sound, h0, dh, radius, g0, frozen, dt, n_max, end_alt,
+    first, stop, state0, par, coef, nodes, atm, log_rho, rho, sound, h0, dh, radius, g0, frozen, dt, n_max, end_alt,
     max_q_step, lock_floor, stride, order, size, obs, last, history,
 ):  # fmt: skip
-    """_fly over blocks of `size` vehicles (order[b size:(b + 1) size]) spread over the cores."""
-    for b in prange((order.size + size - 1) // size):
+    """_fly over the blocks b in [first, stop) of `size` vehicles, order[b size:(b + 1) size]."""
+    for b in range(first, stop):
         _fly(order[b * size : (b + 1) * size], state0, par, coef, nodes, atm, log_rho, rho, sound, h0, dh, radius, g0,
              frozen, dt, n_max, end_alt, max_q_step, lock_floor, stride, obs, last, history)  # fmt: skip
 
@@ -447,13 +448,12 @@ def integrate_sixdof(
     max_q_step = np.array(max_q_step, dtype=np.int64)
     history = np.zeros((n, n_max // stride + 1, N_HIST) if keep else (0, 0, N_HIST))
     obs, last = new_observations(n), np.zeros(n, dtype=np.int64)
-    # Vehicles of like max q (like trajectories) side by side, in blocks that the threads take
-    # one at a time (a thread held up by other work on a shared machine then takes fewer).
+    # Vehicles of like max q (like trajectories) side by side, in blocks of at most BLOCK, at
+    # least one a thread.
     order = np.argsort(max_q_step, kind="stable")
     size = max(min(BLOCK, -(-n // numba.get_num_threads())), 1)
-    with numba.parallel_chunksize(1):
-        _sixdof_kernel(*_kernel_inputs(state0, vehicles, aero, atmosphere, earth), frozen, step_s, n_max, end_altitude_ft,
-                       max_q_step, lock_floor, stride, order, size, obs, last, history)  # fmt: skip
+    run_blocks(_sixdof_kernel, -(-n // size), *_kernel_inputs(state0, vehicles, aero, atmosphere, earth), frozen, step_s,
+               n_max, end_altitude_ft, max_q_step, lock_floor, stride, order, size, obs, last, history)  # fmt: skip
     history = history[:, : int(last.max()) // stride + 1] if keep else None
     return SixDofRun(step_s, stride, obs, last, max_q_step, history)
 

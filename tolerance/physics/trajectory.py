@@ -15,9 +15,10 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from tolerance.physics import elementary
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.aero import AeroTables, MachGrid, mach_interval
 from tolerance.physics.atmosphere import Atmosphere, StandardAtmosphere, tabulate_atmosphere
 
@@ -63,7 +64,8 @@ class FlightConditions:
         taken = {name: getattr(self, name)[index] for name in ("h_ft", "v_ft_s", "gamma_rad", "rho_slug_ft3", "q_psf", "mach", "last")}
         grid = MachGrid.of(aero.mach)
         out = np.empty((len(COEFFICIENTS),) + taken["mach"].shape)
-        _along(taken["mach"], _interval_tables(grid, aero), grid.nodes, grid.cells, grid.per_cell, out)
+        run_blocks(_along, taken["mach"].shape[0], taken["mach"], _interval_tables(grid, aero), grid.nodes, grid.cells,
+                   grid.per_cell, out)  # fmt: skip
         return replace(self, **taken, **dict(zip(COEFFICIENTS, out)))
 
     def max_q_index(self) -> np.ndarray:
@@ -326,19 +328,21 @@ def advance(h, v, gamma, alive, a1, b1, c1, interval, drag, j, density, tables, 
     return h, v, gamma, 0.0, ok
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def _along(mach, tables, nodes, cells, per_cell, out):
-    """out[c, j, k]: coefficient c of table j at Mach mach[j, k] (the kernels' lookup)."""
-    for j in prange(mach.shape[0]):
+@block_kernel
+def _along(first, stop, mach, tables, nodes, cells, per_cell, out):
+    """out[c, j, k]: coefficient c of table j at Mach mach[j, k] (the kernels' lookup), j in
+    [first, stop)."""
+    for j in range(first, stop):
         for k in range(mach.shape[1]):
             i, dx = mach_interval(mach[j, k], nodes, cells, per_cell)
             for c in range(out.shape[0]):
                 out[c, j, k] = _coefficient(tables, j, c, i, dx)
 
 
-@njit(parallel=True, cache=True, error_model="numpy")
-def _kernel(h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, work, last, out):
-    """RK4 of every trajectory over n_samples, blocks of BLOCK over the cores: last[j], each
+@block_kernel
+def _kernel(first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, work, last,
+            out):  # fmt: skip
+    """RK4 of the trajectories of blocks [first, stop) of BLOCK over n_samples: last[j], each
     one's last valid sample, and, when `out` has n_samples, out[:, j, k] the rows of the
     sampled conditions (a finished trajectory repeats its last sample).
 
@@ -346,7 +350,7 @@ def _kernel(h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants,
     (flat_index). The loops over trajectories vectorise, table lookups and all, by the rules
     in tolerance.physics.roll's docstring."""
     store = out.shape[2] > 0
-    for b in prange(-(-h0.size // BLOCK)):
+    for b in range(first, stop):
         o, lo = b * N_WORK * BLOCK, b * BLOCK
         again = np.empty(BLOCK, dtype=np.int64)
         m = min(BLOCK, h0.size - lo)
@@ -400,10 +404,11 @@ def integrate(entries: PointMasses) -> FlightConditions:
     valid sample. Integrated twice, first for their lengths, so that the stored arrays are
     no longer than needed."""
     last = np.zeros(entries.n, dtype=np.int64)
-    work = np.empty(-(-entries.n // BLOCK) * N_WORK * BLOCK)
-    _kernel(*entries.arguments, entries.n_samples, work, last, np.empty((N_SAMPLED, 0, 0)))
+    n_blocks = -(-entries.n // BLOCK)
+    work = np.empty(n_blocks * N_WORK * BLOCK)
+    run_blocks(_kernel, n_blocks, *entries.arguments, entries.n_samples, work, last, np.empty((N_SAMPLED, 0, 0)))
     out = np.empty((N_SAMPLED, entries.n, int(last.max()) + 1))
-    _kernel(*entries.arguments, out.shape[2], work, last, out)
+    run_blocks(_kernel, n_blocks, *entries.arguments, out.shape[2], work, last, out)
     rows = dict(zip(("h_ft", "v_ft_s", "gamma_rad", "rho_slug_ft3", "q_psf", "mach", *COEFFICIENTS), out))
     return FlightConditions(step_s=entries.step_s, **rows, last=last)
 
