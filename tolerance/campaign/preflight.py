@@ -3,13 +3,17 @@ share it), and its first model calls, where the kernels are compiled or loaded."
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import sys
 from pathlib import Path
 
 from tolerance.campaign import store
 from tolerance.campaign.extremes import check_extremes, top_altitude_ft
+from tolerance.campaign.phases import compiled_count
+from tolerance.campaign.workers import end_with_parent
 from tolerance.models import get_model, own_workers
-from tolerance.models.batch import make_batch, shared_flight
+from tolerance.models.batch import flight_conditions, make_batch, shared_flight
 from tolerance.specs.campaign import CampaignSpec, check_against_vehicle
 from tolerance.specs.limits import check_memory
 from tolerance.specs.loading import SpecError
@@ -71,14 +75,48 @@ def preflight(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, job
 def warm_up(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
     """The first calls of the models the run calls, where their kernels are compiled or loaded
     (before any worker starts, so that the workers find them in the numba cache): the screen on
-    the tolerances' extremes (check_extremes), then the nominal vehicle on the other model this
-    run calls in the campaign's numba processes (its truth, or importance sampling's model)."""
+    the tolerances' extremes (check_extremes) and the nominal vehicle on the other model this
+    run calls in the campaign's numba processes (its truth, or importance sampling's model).
+
+    When the nominal trajectory's kernel, which both models use, had to be compiled (the numba
+    cache is cold), the screen's kernels are compiled meanwhile in a second process, on the
+    other core, while this one compiles the other model's; the screen's call here then loads
+    them from the cache."""
+    other = _other_model(campaign)
+    before = compiled_count()
+    flight_conditions(make_batch(vehicle))
+    helper = None
+    if other is not None and compiled_count() > before:
+        helper = multiprocessing.get_context("spawn").Process(target=_compile_screen, args=(campaign, vehicle),
+                                                              name="tolerance-compile", daemon=True)  # fmt: skip
+        helper.start()
+    try:
+        if other is not None:
+            other.outcomes(make_batch(vehicle), shared_flight(vehicle, campaign.perturbed_fields))
+    finally:
+        if helper is not None:
+            helper.join()
     check_extremes(campaign, vehicle)
-    later = campaign.importance_model if campaign.method == "importance" else campaign.models.truth_model
-    if later is not None and later != campaign.models.screen:
-        model = get_model(later, campaign.models.external)
-        if not own_workers(model):
-            model.outcomes(make_batch(vehicle), shared_flight(vehicle, campaign.perturbed_fields))
+
+
+def _other_model(campaign: CampaignSpec):
+    """The model besides the screen that the run calls in its numba processes, or None."""
+    name = campaign.importance_model if campaign.method == "importance" else campaign.models.truth_model
+    if name is None or name == campaign.models.screen:
+        return None
+    model = get_model(name, campaign.models.external)
+    return None if own_workers(model) else model
+
+
+def _compile_screen(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
+    """In the second process of warm_up: the screen's first call, for its kernels only (into
+    the numba cache; whatever it finds is found again, and said, by the run's own call)."""
+    end_with_parent()
+    sys.stdout = sys.stderr = open(os.devnull, "w")  # noqa: SIM115 (the process ends here)
+    try:
+        check_extremes(campaign, vehicle)
+    except Exception:  # noqa: BLE001 (the run's own call raises it)
+        pass
 
 
 def _warn_on_costs(campaign: CampaignSpec) -> None:
