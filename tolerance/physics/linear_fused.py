@@ -46,7 +46,8 @@ from tolerance.physics.linear import (
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.roll import RollVehicles
-from tolerance.physics.trajectory import COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, near, rates_at, redo
+from tolerance.physics.trajectory import (COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, ir_inlined, near,
+                                          rates_at, redo)  # fmt: skip
 
 # Rows of a block's trajectory state (flat argument, trajectory.flat_index): h, V, gamma and
 # their rates at the last sample; its Mach interval (nodes, each coefficient's value at the left
@@ -69,7 +70,7 @@ N_STATE = 5  # rows of the angular state: Re delta, Im delta, Re Omega, Im Omega
 inlined = njit(cache=True, error_model="numpy", forceinline=True)  # no contraction: trajectory.py's arithmetic
 
 
-@inlined
+@ir_inlined
 def _ix(o, row, j):
     return flat_index(o, row, j, BLOCK)
 

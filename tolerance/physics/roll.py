@@ -45,6 +45,7 @@ from tolerance.physics.trajectory import (
     air_at,
     conditions,
     flat_index,
+    ir_inlined,
     near,
     rates_at,
     redo,
@@ -135,7 +136,7 @@ def rotate_to_offset_frame(dy, dz, cm0, cn0):
 inlined = njit(cache=True, error_model="numpy", forceinline=True)
 
 
-@inlined
+@ir_inlined
 def _ix(o, row, j):
     return flat_index(o, row, j, BLOCK)
 

@@ -196,9 +196,13 @@ def _interval_tables(grid: MachGrid, aero: AeroTables) -> np.ndarray:
 
 
 inlined = njit(cache=True, error_model="numpy", forceinline=True)
+# Inlined by numba itself, for the small helpers called with a constant row or coefficient: a
+# forceinline function is compiled once for every constant it is called with (numba types a
+# constant argument as its literal value), tens of compilations a kernel.
+ir_inlined = njit(cache=True, error_model="numpy", inline="always")
 
 
-@inlined
+@ir_inlined
 def flat_index(o, row, j, block):
     """Index in a flat work array of member j's `row`, for the block at offset o, rows of
     `block` members. Unsigned: numba wraps a negative signed index, and that test on every
@@ -207,7 +211,7 @@ def flat_index(o, row, j, block):
     return np.uint64(o + row * block + j)
 
 
-@inlined
+@ir_inlined
 def _ix(o, row, j):
     return flat_index(o, row, j, BLOCK)
 
@@ -239,7 +243,7 @@ def air_at(h, j, density, air, constants):
     return rho, air[i, 2] + f * air[i, 3]
 
 
-@inlined
+@ir_inlined
 def _coefficient(tables, j, c, i, dx):
     """Coefficient c of trajectory j at interval i, dx past its left node."""
     return tables[j, c, i, 0] + tables[j, c, i, 1] * dx
