@@ -453,7 +453,7 @@ def _blocks(traj: np.ndarray, max_q_step: np.ndarray, per_vehicle: np.ndarray):
     lo = np.concatenate([np.arange(a, b, BLOCK) for a, b in zip(starts, stops)])
     hi = np.minimum(lo + BLOCK, np.repeat(stops, [len(range(a, b, BLOCK)) for a, b in zip(starts, stops)]))
     props = np.vstack([traj[order], per_vehicle[: WEIGHT + 1, order]])
-    # an int, not a bool: numba counts a boolean taken from an array as a possible alias
+    # a flag per block, as an int
     same = np.array([np.all(props[:, a:b] == props[:, a : a + 1]) for a, b in zip(lo, hi)], dtype=np.int64)
     return order, lo, hi, same
 
