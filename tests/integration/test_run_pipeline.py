@@ -3,6 +3,7 @@ that scales with the work and lands near a real run), the phases and their durat
 figures of this invocation only, a resume refused naming the fields that differ, a complete
 run left alone by --resume, and chunks/ removed once the run is complete."""
 
+import itertools
 import json
 import math
 import sys
@@ -271,3 +272,31 @@ def test_the_warm_up_calls_the_screen_as_the_chunks_do(monkeypatch, config, shar
     extremes.check_extremes(campaign, vehicle)
     runner.screen_frame(campaign, vehicle, 0, 256, shared_flight(vehicle, campaign.perturbed_fields))
     assert given == [shared, shared]
+
+
+@pytest.mark.parametrize("cold", [True, False])
+def test_a_cold_warm_up_compiles_the_screen_in_a_second_process(tmp_path, monkeypatch, cold):
+    """On a cold numba cache (the trajectory kernel had to be compiled) the screen's first call
+    runs in a second process, which ends before the warm-up does; on a warm one, none starts. A
+    screen that fails in that process fails here, with its message, all the same."""
+    from tolerance.campaign import preflight
+    from tolerance.specs.loading import SpecError
+
+    campaign, vehicle = load_campaign(write_campaign(tmp_path, samples=SEED_BLOCK, **TRUTH))
+    counts = itertools.count()  # a kernel compiled between any two looks
+    monkeypatch.setattr(preflight, "compiled_count", (lambda: next(counts)) if cold else (lambda: 0))
+    started = []
+
+    def start(*args):
+        started.append(real_start(*args))
+        return started[-1]
+
+    real_start = preflight.start_screen_compile
+    monkeypatch.setattr(preflight, "start_screen_compile", start)
+    preflight.warm_up(campaign, vehicle)
+    assert [p.exitcode for p in started] == ([0] if cold else [])
+    broken = campaign.model_copy(update={"tolerances": {**campaign.tolerances, "asymmetry.cn0": campaign.tolerances[
+        "asymmetry.cn0"].model_copy(update={"std": 1e300})}})  # fmt: skip
+    with pytest.raises(SpecError, match="asymmetry.cn0"):
+        preflight.warm_up(broken, vehicle)
+    assert all(p.exitcode == 0 for p in started) and len(started) == (2 if cold else 0)

@@ -85,17 +85,15 @@ def warm_up(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
     other = _other_model(campaign)
     before = compiled_count()
     flight_conditions(make_batch(vehicle))
-    helper = None
-    if other is not None and compiled_count() > before:
-        helper = multiprocessing.get_context("spawn").Process(target=_compile_screen, args=(campaign, vehicle),
-                                                              name="tolerance-compile", daemon=True)  # fmt: skip
-        helper.start()
+    helper = start_screen_compile(campaign, vehicle) if other is not None and compiled_count() > before else None
     try:
         if other is not None:
             other.outcomes(make_batch(vehicle), shared_flight(vehicle, campaign.perturbed_fields))
-    finally:
         if helper is not None:
             helper.join()
+    finally:
+        if helper is not None and helper.is_alive():  # this call failed or was interrupted
+            helper.terminate()
     check_extremes(campaign, vehicle)
 
 
@@ -108,14 +106,22 @@ def _other_model(campaign: CampaignSpec):
     return None if own_workers(model) else model
 
 
+def start_screen_compile(campaign: CampaignSpec, vehicle: VehicleConfig) -> multiprocessing.Process:
+    """The second process of warm_up, started: it ends with this one (workers.end_with_parent)."""
+    helper = multiprocessing.get_context("spawn").Process(target=_compile_screen, args=(campaign, vehicle),
+                                                          name="tolerance-compile", daemon=True)  # fmt: skip
+    helper.start()
+    return helper
+
+
 def _compile_screen(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
     """In the second process of warm_up: the screen's first call, for its kernels only (into
     the numba cache; whatever it finds is found again, and said, by the run's own call)."""
     end_with_parent()
-    sys.stdout = sys.stderr = open(os.devnull, "w")  # noqa: SIM115 (the process ends here)
+    sys.stdout = sys.stderr = open(os.devnull, "w")  # the run's own call says what there is to say
     try:
         check_extremes(campaign, vehicle)
-    except Exception:  # noqa: BLE001 (the run's own call raises it)
+    except Exception:  # noqa: BLE001 - raised again, with its message, by the run's own call
         pass
 
 
