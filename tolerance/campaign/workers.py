@@ -26,8 +26,8 @@ def end_with_parent() -> None:
 
     The run is the process that created this worker (its pid travels with the worker), not the
     current parent: a worker that starts after the run was killed has been re-parented already.
-    A worker inside a compiled kernel holds the interpreter until the kernel returns, so it
-    ends within POLL_S of its current kernel (a fraction of a second for a default chunk)."""
+    The models' kernels release the interpreter (physics.block_kernels), so a worker ends within
+    POLL_S, in the middle of a kernel too."""
     run = multiprocessing.parent_process().pid
 
     def watch() -> None:
