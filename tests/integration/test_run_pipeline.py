@@ -6,6 +6,7 @@ run left alone by --resume, and chunks/ removed once the run is complete."""
 import itertools
 import json
 import math
+import signal
 import sys
 import types
 
@@ -275,10 +276,10 @@ def test_the_warm_up_calls_the_screen_as_the_chunks_do(monkeypatch, config, shar
 
 
 @pytest.mark.parametrize("cold", [True, False])
-def test_a_cold_warm_up_compiles_the_screen_in_a_second_process(tmp_path, monkeypatch, cold):
-    """On a cold numba cache (the trajectory kernel had to be compiled) the screen's first call
-    runs in a second process, which ends before the warm-up does; on a warm one, none starts. A
-    screen that fails in that process fails here, with its message, all the same."""
+def test_a_cold_warm_up_compiles_the_truth_in_a_second_process(tmp_path, monkeypatch, cold):
+    """The 6-DOF truth's kernels compile in a second process while the screen's call compiles
+    the screen's: on a cold numba cache it runs to its end (exit 0) before the warm-up ends; on
+    a warm one it is stopped (the truth's call here loads them). A screen that fails stops it."""
     from tolerance.campaign import preflight
     from tolerance.specs.loading import SpecError
 
@@ -291,12 +292,13 @@ def test_a_cold_warm_up_compiles_the_screen_in_a_second_process(tmp_path, monkey
         started.append(real_start(*args))
         return started[-1]
 
-    real_start = preflight.start_screen_compile
-    monkeypatch.setattr(preflight, "start_screen_compile", start)
+    real_start = preflight.start_compile
+    monkeypatch.setattr(preflight, "start_compile", start)
     preflight.warm_up(campaign, vehicle)
-    assert [p.exitcode for p in started] == ([0] if cold else [])
+    assert len(started) == 1 and not started[0].is_alive()
+    assert started[0].exitcode == (0 if cold else -signal.SIGTERM)
     broken = campaign.model_copy(update={"tolerances": {**campaign.tolerances, "asymmetry.cn0": campaign.tolerances[
         "asymmetry.cn0"].model_copy(update={"std": 1e300})}})  # fmt: skip
     with pytest.raises(SpecError, match="asymmetry.cn0"):
         preflight.warm_up(broken, vehicle)
-    assert all(p.exitcode == 0 for p in started) and len(started) == (2 if cold else 0)
+    assert len(started) == 2 and not started[1].is_alive()

@@ -12,8 +12,8 @@ from tolerance.campaign import store
 from tolerance.campaign.extremes import check_extremes, top_altitude_ft
 from tolerance.campaign.phases import compiled_count
 from tolerance.campaign.workers import end_with_parent
-from tolerance.models import get_model, own_workers
-from tolerance.models.batch import flight_conditions, make_batch, shared_flight
+from tolerance.models import compiles_alone, get_model, own_workers
+from tolerance.models.batch import make_batch, shared_flight
 from tolerance.specs.campaign import CampaignSpec, check_against_vehicle
 from tolerance.specs.limits import check_memory
 from tolerance.specs.loading import SpecError
@@ -75,26 +75,25 @@ def preflight(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, job
 def warm_up(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
     """The first calls of the models the run calls, where their kernels are compiled or loaded
     (before any worker starts, so that the workers find them in the numba cache): the screen on
-    the tolerances' extremes (check_extremes) and the nominal vehicle on the other model this
+    the tolerances' extremes (check_extremes), then the nominal vehicle on the other model this
     run calls in the campaign's numba processes (its truth, or importance sampling's model).
 
-    When the nominal trajectory's kernel, which both models use, had to be compiled (the numba
-    cache is cold), the screen's kernels are compiled meanwhile in a second process, on the
-    other core, while this one compiles the other model's; the screen's call here then loads
-    them from the cache."""
+    A model that compiles its kernels without a trajectory (registry.compiles_alone: the 6-DOF)
+    compiles them meanwhile in a second process, on the other core; when the screen's call here
+    found every kernel in the cache, so will that model's, and the second process is stopped."""
     other = _other_model(campaign)
-    before = compiled_count()
-    flight_conditions(make_batch(vehicle))
-    helper = start_screen_compile(campaign, vehicle) if other is not None and compiled_count() > before else None
+    helper = start_compile(other, vehicle) if other is not None and compiles_alone(other) else None
     try:
+        before = compiled_count()
+        check_extremes(campaign, vehicle)
+        if helper is not None and compiled_count() > before:  # a cold cache: let it finish
+            helper.join()
         if other is not None:
             other.outcomes(make_batch(vehicle), shared_flight(vehicle, campaign.perturbed_fields))
-        if helper is not None:
-            helper.join()
     finally:
-        if helper is not None and helper.is_alive():  # this call failed or was interrupted
+        if helper is not None:  # stopped, if still running (a warm cache, or a call here failed)
             helper.terminate()
-    check_extremes(campaign, vehicle)
+            helper.join()
 
 
 def _other_model(campaign: CampaignSpec):
@@ -106,21 +105,21 @@ def _other_model(campaign: CampaignSpec):
     return None if own_workers(model) else model
 
 
-def start_screen_compile(campaign: CampaignSpec, vehicle: VehicleConfig) -> multiprocessing.Process:
+def start_compile(model, vehicle: VehicleConfig) -> multiprocessing.Process:
     """The second process of warm_up, started: it ends with this one (workers.end_with_parent)."""
-    helper = multiprocessing.get_context("spawn").Process(target=_compile_screen, args=(campaign, vehicle),
+    helper = multiprocessing.get_context("spawn").Process(target=_compile, args=(model, vehicle),
                                                           name="tolerance-compile", daemon=True)  # fmt: skip
     helper.start()
     return helper
 
 
-def _compile_screen(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
-    """In the second process of warm_up: the screen's first call, for its kernels only (into
-    the numba cache; whatever it finds is found again, and said, by the run's own call)."""
+def _compile(model, vehicle: VehicleConfig) -> None:
+    """In the second process of warm_up: the model's kernels, into the numba cache (what goes
+    wrong here goes wrong again, and is said, in the run's own call)."""
     end_with_parent()
-    sys.stdout = sys.stderr = open(os.devnull, "w")  # the run's own call says what there is to say
+    sys.stdout = sys.stderr = open(os.devnull, "w")
     try:
-        check_extremes(campaign, vehicle)
+        model.compile_kernels(vehicle)
     except Exception:  # noqa: BLE001 - raised again, with its message, by the run's own call
         pass
 

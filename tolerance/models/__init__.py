@@ -4,6 +4,7 @@
 from tolerance.models.registry import (
     DEFAULT_MODEL,
     RollModel,
+    compiles_alone,
     evaluator,
     get_model,
     model_names,
@@ -13,5 +14,5 @@ from tolerance.models.registry import (
     unregister,
 )
 
-__all__ = ["DEFAULT_MODEL", "RollModel", "evaluator", "get_model", "model_names", "own_workers", "register",
-           "sample_outcomes", "unregister"]  # fmt: skip
+__all__ = ["DEFAULT_MODEL", "RollModel", "compiles_alone", "evaluator", "get_model", "model_names", "own_workers",
+           "register", "sample_outcomes", "unregister"]  # fmt: skip

@@ -53,6 +53,10 @@ class RollModel(Protocol):
         batch over its own workers (JSBSim's processes, an external command's chunks) and takes
         `ids=`, the vehicles' sample ids, to name them in its files and messages; a campaign
         then calls it in its own process (sample_outcomes), never on its workers.
+    compile_kernels(config) : optional. Compiles the model's kernels (or loads them from the
+        numba cache) without a point-mass trajectory, e.g. by a short flight of the nominal
+        vehicle `config`; a run on a cold cache then compiles them in a second process while
+        it compiles the trajectory's and the screen's (tolerance.campaign.preflight.warm_up).
     """
 
     name: str
@@ -98,6 +102,11 @@ def get_model(name: str, external: ExternalModelSpec | None = None) -> RollModel
 def own_workers(model: RollModel) -> bool:
     """Whether the model runs its own workers (RollModel.own_workers)."""
     return bool(getattr(model, "own_workers", False))
+
+
+def compiles_alone(model: RollModel) -> bool:
+    """Whether the model compiles its kernels without a trajectory (RollModel.compile_kernels)."""
+    return callable(getattr(model, "compile_kernels", None))
 
 
 def sample_outcomes(model: RollModel, batch: Batch, flight: FlightConditions | None, ids: np.ndarray) -> pd.DataFrame:

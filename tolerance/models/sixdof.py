@@ -21,6 +21,7 @@ from tolerance.models.batch import (
     atmosphere_of,
     earth_of,
     flight_conditions,
+    make_batch,
 )
 from tolerance.models.outcome import outcome_table
 from tolerance.physics import sixdof as six
@@ -29,7 +30,10 @@ from tolerance.physics.atmosphere import AtmosphereTable, tabulate_distinct
 from tolerance.physics.observe import RollResult
 from tolerance.physics.roll import turn_about_x
 from tolerance.physics.trajectory import TABLE_MARGIN_FT, FlightConditions
+from tolerance.specs.vehicle import VehicleConfig
 from tolerance.units import RAD_PER_DEG
+
+COMPILE_STEPS = 4  # steps of compile_kernels' flight
 
 
 def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, AtmosphereTable]:
@@ -65,14 +69,26 @@ def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, Atm
 
 def integrate(batch: Batch, history_stride: int = 0, flight: FlightConditions | None = None) -> six.SixDofRun:
     """The 6-DOF run of a batch; `flight` may be given when already computed for its trajectory groups."""
-    numerics = batch.config.numerics
     flight = flight_conditions(batch) if flight is None else flight
-    dt = numerics.sixdof_step_s
+    steps = max_q_steps(batch, flight, batch.config.numerics.sixdof_step_s)
+    return _integrate(batch, history_stride, steps, batch.config.numerics.max_time_s)
+
+
+def _integrate(batch: Batch, history_stride: int, max_q_step: np.ndarray, max_time_s: float) -> six.SixDofRun:
+    numerics = batch.config.numerics
     state0, vehicles, aero, table = inputs(batch)
     return six.integrate_sixdof(
-        state0, vehicles, aero, table, earth_of(batch), dt, numerics.max_time_s, numerics.end_altitude_ft,
-        max_q_steps(batch, flight, dt), batch.config.classifier.lock_floor, history_stride,
+        state0, vehicles, aero, table, earth_of(batch), numerics.sixdof_step_s, max_time_s, numerics.end_altitude_ft,
+        max_q_step, batch.config.classifier.lock_floor, history_stride,
     )  # fmt: skip
+
+
+def compile_kernels(config: VehicleConfig) -> None:
+    """The 6-DOF's kernels compiled, or loaded from the numba cache, without the point-mass
+    trajectory that a run takes its max q from: the nominal vehicle over a few steps, with
+    the arguments of every run (the same compiled kernels)."""
+    dt = config.numerics.sixdof_step_s
+    _integrate(make_batch(config), 0, np.full(1, np.iinfo(np.int64).max), COMPILE_STEPS * dt)
 
 
 def max_q_steps(batch: Batch, flight: FlightConditions, dt: float) -> np.ndarray:
@@ -149,6 +165,9 @@ class SixDofModel:
 
     def simulate(self, batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:
         return simulate(batch, index)
+
+    def compile_kernels(self, config: VehicleConfig) -> None:
+        compile_kernels(config)
 
 
 MODEL = SixDofModel()
