@@ -1,4 +1,8 @@
 """tolerance: how tight must the asymmetry tolerances be so that a spinning re-entry vehicle
 does not lock into roll resonance."""
 
+from tolerance.simd import prefer_full_width
+
 __version__ = "0.1.0"
+
+prefer_full_width()  # before numba is imported: see tolerance.simd

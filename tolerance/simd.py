@@ -1,0 +1,34 @@
+"""The vector width numba's kernels are compiled for: the widest the CPU has.
+
+LLVM's tuning for the AVX-512 Intel CPUs (Skylake-X onwards) prefers 256-bit vectors
+(`prefer-256-bit`), so the loops over vehicles ran 4 doubles wide where the registers hold 8;
+without that preference the fused analytical kernel costs 16 us a vehicle instead of 20-21 us
+(docs/batched-kernels.md). A lane's arithmetic is the same at either width, so results do
+not change. numba takes its target features from NUMBA_CPU_FEATURES, read when numba is
+first imported: this module sets it, before then, to the host's features less that
+preference, unless the user has chosen the target (NUMBA_CPU_FEATURES, NUMBA_CPU_NAME or
+NUMBA_ENABLE_AVX).
+The features are part of numba's cache key, so kernels cached for another width are
+compiled again, not reused.
+"""
+
+from __future__ import annotations
+
+import os
+
+FULL_WIDTH = "-prefer-256-bit"
+
+
+def prefer_full_width() -> None:
+    """Set NUMBA_CPU_FEATURES to the host's features with FULL_WIDTH, if the user has not
+    chosen numba's target."""
+    if any(name in os.environ for name in ("NUMBA_CPU_FEATURES", "NUMBA_CPU_NAME", "NUMBA_ENABLE_AVX")):
+        return
+    import llvmlite.binding as llvm
+
+    try:
+        features = llvm.get_host_cpu_features().flatten()
+    except RuntimeError:  # LLVM cannot tell the host's features: numba's default then
+        return
+    if features:
+        os.environ["NUMBA_CPU_FEATURES"] = f"{features},{FULL_WIDTH}"
