@@ -101,8 +101,8 @@ class PointMasses:
     """n point-mass entries as the compiled kernels take them.
 
     altitude_ft, velocity_ft_s, gamma_rad : (n,) entry states; drag_ft2_slug : (n,) S / m;
-    density : (n, 2) ln(rho_sl) and 1 / H of an exponential atmosphere (unused for the 1976
-    standard); tables : (n, 5, n_nodes - 1, 2) the coefficient tables (COEFFICIENTS order) as
+    density : (n, 2) ln(rho_sl) and 1 / H of each entry's exponential atmosphere, or None
+    when they share one atmosphere and take its density from `air`; tables : (n, 5, n_nodes - 1, 2) the coefficient tables (COEFFICIENTS order) as
     MachGrid.intervals. `shared` holds the arrays every trajectory reads: the Mach grid's
     nodes and cells, and `air` (n_grid, 4): per 10-ft altitude cell rho, the step of ln(rho)
     to the next cell (the 1976 standard), the speed of sound and its step. `constants` the
@@ -113,7 +113,7 @@ class PointMasses:
     velocity_ft_s: np.ndarray
     gamma_rad: np.ndarray
     drag_ft2_slug: np.ndarray
-    density: np.ndarray
+    density: np.ndarray | None
     tables: np.ndarray
     shared: tuple
     constants: tuple
@@ -176,12 +176,12 @@ def point_masses(
     air = np.zeros((table.sound_speed.shape[1], 4))
     air[:, 0], air[:, 2] = np.exp(table.log_density[0]), table.sound_speed[0]
     air[:-1, 1], air[:-1, 3] = np.diff(table.log_density[0]), np.diff(table.sound_speed[0])
-    density = np.zeros((n, 2))
-    if formula:
-        density[:, 0], density[:, 1] = np.log(params[0]), 1.0 / params[1]
+    # None: a type, so the compiled kernels leave out the formula (a branch on a value would
+    # be computed beside the table in every vectorised stage)
+    density = np.stack([np.log(params[0]), 1.0 / params[1]], axis=1) if formula else None
     grid = MachGrid.of(aero.mach)
     constants = (grid.per_cell, float(round(table.h0_ft / table.step_ft)), 1.0 / table.step_ft, float(earth.radius_ft or 0.0),
-                 float(earth.gravity_ft_s2), float(step_s), float(end_altitude_ft), float(formula))  # fmt: skip
+                 float(earth.gravity_ft_s2), float(step_s), float(end_altitude_ft))  # fmt: skip
     return PointMasses(h0, v0, gamma0, area / mass, density, _interval_tables(grid, aero), (grid.nodes, grid.cells, air), constants,
                        float(step_s), int(np.floor(max_time_s / step_s + 1e-9)) + 1)  # fmt: skip
 
@@ -230,10 +230,10 @@ def air_at(h, j, density, air, constants):
     x = h * constants[2]  # in table steps from 0 ft: the same for a vehicle whatever its batch's table spans
     i = min(max(int(np.floor(x) - constants[1]), 0), air.shape[0] - 2)
     f = x - (i + constants[1])
-    if constants[7] > 0.0:  # exponential atmospheres, one per trajectory
-        rho = elementary.exp(density[j, 0] - h * density[j, 1])
-    else:
+    if density is None:
         rho = air[i, 0] * elementary.exp_small(f * air[i, 1])
+    else:  # exponential atmospheres, one per trajectory
+        rho = elementary.exp(density[j, 0] - h * density[j, 1])
     return rho, air[i, 2] + f * air[i, 3]
 
 
@@ -271,8 +271,7 @@ def rates(h, v, gamma, drag, j, density, tables, nodes, cells, air, constants):
 
     constants : (Mach cells per unit Mach, the air table's first point in table steps from 0 ft
     (a whole number), its points per ft, earth radius ft (0: flat), surface gravity ft/s^2,
-    time step s, end altitude ft, 1.0 for density from the per-trajectory exponential
-    atmospheres else 0.0)."""
+    time step s, end altitude ft)."""
     rho, sound = air_at(h, j, density, air, constants)
     i, dx = mach_interval(v / sound, nodes, cells, constants[0])
     a, b, c = rates_at(h, v, gamma, 0.5 * rho * v * v, _coefficient(tables, j, 0, i, dx), drag, constants)
