@@ -1,0 +1,43 @@
+"""numba's target: the host's features without the preference for 256-bit vectors, unless the
+user chose the target (tolerance.simd)."""
+
+import os
+import subprocess
+import sys
+
+import llvmlite.binding as llvm
+import pytest
+
+from tolerance import simd
+
+USER_CHOICES = ("NUMBA_CPU_FEATURES", "NUMBA_CPU_NAME", "NUMBA_ENABLE_AVX")
+
+
+def _clean_environment():
+    return {k: v for k, v in os.environ.items() if k not in USER_CHOICES}
+
+
+def test_numba_compiles_for_the_full_width_once_tolerance_is_imported():
+    """In a fresh interpreter, importing tolerance before numba gives numba's code generator
+    (whose features are also its cache key) the host's features plus FULL_WIDTH."""
+    code = ("import tolerance, numba\nfrom numba.core.registry import cpu_target\n"
+            "print(cpu_target.target_context.codegen().magic_tuple()[2])")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], env=_clean_environment(), capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == f"{llvm.get_host_cpu_features().flatten()},{simd.FULL_WIDTH}"
+
+
+@pytest.mark.parametrize("choice", USER_CHOICES)
+def test_a_target_the_user_chose_is_left_alone(monkeypatch, choice):
+    for name in USER_CHOICES:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv(choice, "generic" if choice == "NUMBA_CPU_NAME" else "0")
+    simd.prefer_full_width()
+    assert os.environ[choice] == ("generic" if choice == "NUMBA_CPU_NAME" else "0")
+    assert choice == "NUMBA_CPU_FEATURES" or "NUMBA_CPU_FEATURES" not in os.environ
+
+
+def test_without_a_choice_the_features_are_the_hosts_and_full_width(monkeypatch):
+    for name in USER_CHOICES:
+        monkeypatch.delenv(name, raising=False)
+    simd.prefer_full_width()
+    assert os.environ["NUMBA_CPU_FEATURES"] == f"{llvm.get_host_cpu_features().flatten()},{simd.FULL_WIDTH}"
