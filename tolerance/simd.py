@@ -4,12 +4,13 @@ LLVM's tuning for the AVX-512 Intel CPUs (Skylake-X onwards) prefers 256-bit vec
 (`prefer-256-bit`), so the loops over vehicles ran 4 doubles wide where the registers hold 8;
 without that preference the fused analytical kernel costs 16 us a vehicle instead of 20-21 us
 (docs/batched-kernels.md). A lane's arithmetic is the same at either width, so results do
-not change. numba takes its target features from NUMBA_CPU_FEATURES, read when numba is
-first imported: this module sets it, before then, to the host's features less that
-preference, unless the user has chosen the target (NUMBA_CPU_FEATURES, NUMBA_CPU_NAME or
-NUMBA_ENABLE_AVX).
-The features are part of numba's cache key, so kernels cached for another width are
-compiled again, not reused.
+not change. numba takes its target features from NUMBA_CPU_FEATURES when it makes its code
+generator, at the first function decorated for it (tolerance's modules decorate theirs when
+imported); `tolerance` calls `prefer_full_width` before then, which sets it to the host's
+features less that preference unless the user has chosen the target (NUMBA_CPU_FEATURES,
+NUMBA_CPU_NAME or NUMBA_ENABLE_AVX). A process that decorated numba functions before importing
+tolerance keeps numba's width. The features are part of numba's cache key, so kernels cached
+for another width are compiled again, not reused.
 """
 
 from __future__ import annotations

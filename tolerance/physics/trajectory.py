@@ -102,10 +102,11 @@ class PointMasses:
 
     altitude_ft, velocity_ft_s, gamma_rad : (n,) entry states; drag_ft2_slug : (n,) S / m;
     density : (n, 2) ln(rho_sl) and 1 / H of each entry's exponential atmosphere, or None
-    when they share one atmosphere and take its density from `air`; tables : (n, 5, n_nodes - 1, 2) the coefficient tables (COEFFICIENTS order) as
-    MachGrid.intervals. `shared` holds the arrays every trajectory reads: the Mach grid's
-    nodes and cells, and `air` (n_grid, 4): per 10-ft altitude cell rho, the step of ln(rho)
-    to the next cell (the 1976 standard), the speed of sound and its step. `constants` the
+    when they share one atmosphere and take its density from `air`; tables : (n, 5,
+    n_nodes - 1, 2) the coefficient tables (COEFFICIENTS order) as MachGrid.intervals.
+    `shared` holds the arrays every trajectory reads: the Mach grid's nodes and cells, and
+    `air` (n_grid, 4): per 10-ft altitude cell rho, the step of ln(rho) to the next cell (the
+    1976 standard), the speed of sound and its step. `constants` the
     scalars (see `rates`). Arrays and scalars are kept apart because numba vectorises the
     kernels only when no array comes inside a tuple. n_samples : length of the time grid."""
 
