@@ -8,21 +8,25 @@ not change. numba takes its target features from NUMBA_CPU_FEATURES when it make
 generator, at the first function decorated for it (tolerance's modules decorate theirs when
 imported); `tolerance` calls `prefer_full_width` before then, which sets it to the host's
 features less that preference unless the user has chosen the target (NUMBA_CPU_FEATURES,
-NUMBA_CPU_NAME or NUMBA_ENABLE_AVX). A process that decorated numba functions before importing
-tolerance keeps numba's width. The features are part of numba's cache key, so kernels cached
-for another width are compiled again, not reused.
+NUMBA_CPU_NAME or NUMBA_ENABLE_AVX). A process that imported numba before tolerance may have
+its code generator already (numba reads its settings when imported) and keeps numba's width:
+NUMBA_CPU_FEATURES is then set to the host's features as numba takes them. Either way the
+workers it starts inherit the setting and compile the same kernels as it does: the features
+are part of numba's cache key, so kernels cached for another width are compiled again, not
+reused.
 """
 
 from __future__ import annotations
 
 import os
+import sys
 
 FULL_WIDTH = "-prefer-256-bit"
 
 
 def prefer_full_width() -> None:
-    """Set NUMBA_CPU_FEATURES to the host's features with FULL_WIDTH, if the user has not
-    chosen numba's target."""
+    """Set NUMBA_CPU_FEATURES to the host's features with FULL_WIDTH (without, when numba was
+    imported first), if the user has not chosen numba's target."""
     if any(name in os.environ for name in ("NUMBA_CPU_FEATURES", "NUMBA_CPU_NAME", "NUMBA_ENABLE_AVX")):
         return
     import llvmlite.binding as llvm
@@ -32,4 +36,4 @@ def prefer_full_width() -> None:
     except RuntimeError:  # LLVM cannot tell the host's features: numba's default then
         return
     if features:
-        os.environ["NUMBA_CPU_FEATURES"] = f"{features},{FULL_WIDTH}"
+        os.environ["NUMBA_CPU_FEATURES"] = features if "numba" in sys.modules else f"{features},{FULL_WIDTH}"

@@ -26,6 +26,16 @@ def test_numba_compiles_for_the_full_width_once_tolerance_is_imported():
     assert out.stdout.strip() == f"{llvm.get_host_cpu_features().flatten()},{simd.FULL_WIDTH}"
 
 
+def test_after_numba_the_width_is_numbas_and_the_workers_compile_the_same():
+    """numba imported before tolerance keeps its code generator's features; the setting its
+    workers inherit names the same ones (else each worker compiles kernels of its own)."""
+    code = ("import numba, tolerance, os\nfrom numba.core.registry import cpu_target\n"
+            "print(cpu_target.target_context.codegen().magic_tuple()[2])\nprint(os.environ['NUMBA_CPU_FEATURES'])")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], env=_clean_environment(), capture_output=True, text=True, check=True)
+    codegen, inherited = out.stdout.split()
+    assert codegen == inherited == llvm.get_host_cpu_features().flatten()
+
+
 @pytest.mark.parametrize("choice", USER_CHOICES)
 def test_a_target_the_user_chose_is_left_alone(monkeypatch, choice):
     for name in USER_CHOICES:
@@ -39,5 +49,6 @@ def test_a_target_the_user_chose_is_left_alone(monkeypatch, choice):
 def test_without_a_choice_the_features_are_the_hosts_and_full_width(monkeypatch):
     for name in USER_CHOICES:
         monkeypatch.delenv(name, raising=False)
+    monkeypatch.delitem(sys.modules, "numba", raising=False)  # as when tolerance is imported first
     simd.prefer_full_width()
     assert os.environ["NUMBA_CPU_FEATURES"] == f"{llvm.get_host_cpu_features().flatten()},{simd.FULL_WIDTH}"
