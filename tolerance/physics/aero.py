@@ -84,7 +84,7 @@ class MachGrid:
 MAX_CELLS = 1 << 20
 
 
-@njit(cache=True, error_model="numpy", forceinline=True)
+@njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
 def mach_interval(x, nodes, cells, per_cell):
     """(i, x - nodes[i]) for Mach x clipped to the nodes, i the interval with nodes[i] <= x <
     nodes[i + 1] (the last one up to and with its end): a table's value is then value[i] +

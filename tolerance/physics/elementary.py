@@ -51,7 +51,7 @@ def exp_small(x):
 
 # exp and sin/cos are compiled into their callers by LLVM (forceinline), not by numba's own
 # inlining: their tables of powers of two then stay out of the callers' alias analysis.
-_straight = njit(cache=True, error_model="numpy", forceinline=True)
+_straight = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
 
 # ln 2 and pi/2 split so that k * (leading part) is exact for the |k| that occur (Cody & Waite;
 # the constants of fdlibm's e_exp.c and e_rem_pio2.c).

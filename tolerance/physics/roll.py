@@ -133,7 +133,7 @@ def rotate_to_offset_frame(dy, dz, cm0, cn0):
     return (np.hypot(dy, dz), *turn_about_x(cm0, cn0, np.arctan2(dz, dy)))
 
 
-inlined = njit(cache=True, error_model="numpy", forceinline=True)
+inlined = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
 
 
 @ir_inlined

@@ -196,7 +196,7 @@ def _interval_tables(grid: MachGrid, aero: AeroTables) -> np.ndarray:
                                                          for name in COEFFICIENTS], axis=1)))  # fmt: skip
 
 
-inlined = njit(cache=True, error_model="numpy", forceinline=True)
+inlined = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
 # Inlined by numba itself, for the small helpers called with a constant row or coefficient: a
 # forceinline function is compiled once for every constant it is called with (numba types a
 # constant argument as its literal value), tens of compilations a kernel.
