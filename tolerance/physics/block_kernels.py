@@ -16,6 +16,8 @@ is an allocation of its own). Without it LLVM vectorises no loop that gathers fr
 
 from __future__ import annotations
 
+import functools
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numba
@@ -42,13 +44,31 @@ def block_kernel(function=None, **options):
 
 
 def run_blocks(kernel, n_blocks: int, *args) -> None:
-    """kernel(first, stop, *args) over blocks 0 .. n_blocks - 1, on the threads."""
+    """kernel(first, stop, *args) over blocks 0 .. n_blocks - 1, on the threads: this one and
+    numba.get_num_threads() - 1 of a pool kept for the process, each taking the next piece."""
     threads = min(numba.get_num_threads(), n_blocks)
     if threads <= 1:
         kernel(0, n_blocks, *args)
         return
     pieces = min(n_blocks, PIECES_PER_THREAD * threads)
     edges = [n_blocks * i // pieces for i in range(pieces + 1)]
-    with ThreadPoolExecutor(threads) as pool:
-        for done in [pool.submit(kernel, first, stop, *args) for first, stop in zip(edges[:-1], edges[1:])]:
-            done.result()
+    todo, lock = iter(zip(edges[:-1], edges[1:])), threading.Lock()
+
+    def fly() -> None:
+        while True:
+            with lock:
+                piece = next(todo, None)
+            if piece is None:
+                return
+            kernel(*piece, *args)
+
+    helpers = [_pool().submit(fly) for _ in range(threads - 1)]
+    fly()
+    for helper in helpers:
+        helper.result()
+
+
+@functools.cache
+def _pool() -> ThreadPoolExecutor:
+    """The threads that fly blocks beside the caller's, as many as numba may use."""
+    return ThreadPoolExecutor(max(numba.config.NUMBA_NUM_THREADS - 1, 1), thread_name_prefix="tolerance-blocks")
