@@ -147,13 +147,17 @@ def flight_table(flight: FlightConditions) -> np.ndarray:
     return table
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+# The kernel's helpers: compiled into it (no wrapper for Python), with contraction of a * b + c.
+inlined = njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+
+
+@inlined
 def _interpolate(lo, hi, w):
     """A flight condition at weight w of the way from one sample (lo) to the next (hi)."""
     return lo + w * (hi - lo)
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _at(table, g, t, sample_dt):
     """The flight conditions (F_*) of trajectory g at time t, linear in time between samples."""
     x = t / sample_dt
@@ -167,7 +171,7 @@ def _at(table, g, t, sample_dt):
     )  # fmt: skip
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _gather(table, traj, t, sample_dt, m, out):
     """The flight conditions of a block's first m vehicles, each on its own trajectory, at time
     t into the rows of out (N_FLIGHT, BLOCK)."""
@@ -177,13 +181,13 @@ def _gather(table, traj, t, sample_dt, m, out):
             out[r, j] = f[r]
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _column(out, j):
     """Column j of the gathered flight conditions, as _at gives them."""
     return out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j], out[6, j], out[7, j]
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _coefficients(f, c, j):
     """(a, C_m_alpha / I', C_mq (d/2V) / I', Re and Im of the trim moment / I', roll torque per
     unit alpha / I_x, roll damping / I_x) of vehicle j, from flight conditions f (F_*) and its
@@ -200,13 +204,13 @@ def _coefficients(f, c, j):
     )
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _observed(f, c, j):
     """(p_cr (Eq. 18), g_N per unit |delta| (Eq. 22)) of vehicle j."""
     return f[F_PCR] * c[K_PCR, j], f[F_NORMAL] * c[K_LOAD, j]
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _store(e, j, coefficients, observed):
     """Keep vehicle j's coefficients and observed factors in column j of e (N_COEF, BLOCK)."""
     for r in range(N_EQ):
@@ -214,7 +218,7 @@ def _store(e, j, coefficients, observed):
     e[E_PCR, j], e[E_LOAD, j] = observed
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _rates(dr, di, wr, wi, p, coefficients, spin):
     """d/dt of (Re delta, Im delta, Re Omega, Im Omega, p)."""
     a, stiff, damp, trim_re, trim_im, roll, roll_damp = coefficients
@@ -227,7 +231,7 @@ def _rates(dr, di, wr, wi, p, coefficients, spin):
     )
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _advance(x, j, now, f_mid, f_end, c, dt):
     """One RK4 step of vehicle j's state x[:, j]: the coefficients at the step's start in
     now[:, j], the flight conditions at its middle and end f_mid, f_end (F_*). Leaves the
@@ -248,14 +252,14 @@ def _advance(x, j, now, f_mid, f_end, c, dt):
     _store(now, j, end, _observed(f_end, c, j))
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _load(x, j, e, running):
     """g_N from the actual incidence (Eq. 22) of vehicle j; 0 once its run has ended (running
     False), so that nothing after the end counts."""
     return e[E_LOAD, j] * np.sqrt(x[0, j] * x[0, j] + x[1, j] * x[1, j]) if running else 0.0
 
 
-@njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+@inlined
 def _observe(ob, j, k, max_q_step, x, now, p0, last, top, lock_floor):
     """Fold step k of vehicle j into its observations, and its |p| into top[j] (the largest
     roll rate of its run, for the stability check)."""
@@ -288,7 +292,7 @@ def _linear_kernel(
         tr = np.empty(m, dtype=np.int64)
         for j in range(m):
             tr[j], last[j], mqs[j] = traj[vs[j]], last_step[vs[j]], max_q_step[vs[j]]
-            # by loops: a slice assignment compiles numba's shape-mismatch message (2-3 s cold)
+            # by loops: a slice assignment compiles numba's shape-mismatch message (1.8 s cold)
             for r in range(N_CONST):
                 c[r, j] = const[r, vs[j]]
             for r in range(5):

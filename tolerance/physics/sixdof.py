@@ -32,8 +32,8 @@ import numpy as np
 from numba import njit
 
 from tolerance.physics.aero import AeroTables, lookup_row
-from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.atmosphere import AtmosphereTable, grid_cell, on_cell
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.elementary import EXP_SMALL_MAX, atan2_upper, exp_small
 from tolerance.physics.observe import N_OBS, P_MAX_Q, PCR_MAX_Q, new_observations, observe_step
 from tolerance.physics.trajectory import Earth

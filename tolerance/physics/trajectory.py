@@ -18,9 +18,9 @@ import numpy as np
 from numba import njit
 
 from tolerance.physics import elementary
-from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.aero import AeroTables, MachGrid, mach_interval
 from tolerance.physics.atmosphere import Atmosphere, StandardAtmosphere, tabulate_atmosphere
+from tolerance.physics.block_kernels import block_kernel, run_blocks
 
 
 @dataclass(frozen=True)
