@@ -26,6 +26,16 @@ from numba.core.compiler import Compiler
 
 PIECES_PER_THREAD = 8  # blocks are handed out in this many pieces per thread
 
+# The helpers compiled into the kernels. `inlined`: by LLVM (forceinline), each compiled once
+# per signature, with no wrapper for Python (only compiled code calls them) and no licence with
+# floating point, so that every kernel that calls one has its values to the bit.
+inlined = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
+# `ir_inlined`: by numba itself, for the small helpers called with a constant row or
+# coefficient (numba types a constant argument as its literal value, so a forceinline helper
+# is compiled once for every constant it is called with, tens of times a kernel), and for code
+# that must see the block's fixed row length where it is inlined (the 6-DOF's derivative).
+ir_inlined = njit(cache=True, error_model="numpy", inline="always")
+
 
 class _NoAliasCompiler(Compiler):
     """numba's compiler with the kernel's array arguments marked noalias (see the module)."""

@@ -10,7 +10,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+
+from tolerance.physics.block_kernels import inlined, ir_inlined
 
 # Cephes' atan (S. L. Moshier): a rational function on |t| <= 0.66 after range reduction.
 _T3P8 = 2.41421356237309504880  # tan(3 pi / 8)
@@ -23,7 +24,7 @@ _Q = (2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668
 EXP_SMALL_MAX = 1.0 / 64.0
 _INV_FACTORIAL = (1.0 / 5040.0, 1.0 / 720.0, 1.0 / 120.0, 1.0 / 24.0, 1.0 / 6.0, 0.5, 1.0, 1.0)
 
-@njit(cache=True, error_model="numpy", inline="always")
+@ir_inlined
 def atan2_upper(y, x):
     """atan2(y, x) for y >= 0 (the upper half plane), rad in [0, pi]; y = x = 0 gives NaN.
     For |x| below 1e-307 (where c |x| in the range tests is subnormal) the error may reach 2e-10."""
@@ -42,16 +43,15 @@ def atan2_upper(y, x):
     return a if x >= 0.0 else np.pi - a
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@ir_inlined
 def exp_small(x):
     """exp(x) for |x| <= EXP_SMALL_MAX, by its Taylor series."""
     c = _INV_FACTORIAL
     return ((((((c[0] * x + c[1]) * x + c[2]) * x + c[3]) * x + c[4]) * x + c[5]) * x + c[6]) * x + c[7]
 
 
-# exp and sin/cos are compiled into their callers by LLVM (forceinline), not by numba's own
+# exp and sin/cos are compiled into their callers by LLVM (`inlined`), not by numba's own
 # inlining: their tables of powers of two then stay out of the callers' alias analysis.
-_straight = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
 
 # ln 2 and pi/2 split so that k * (leading part) is exact for the |k| that occur (Cody & Waite;
 # the constants of fdlibm's e_exp.c and e_rem_pio2.c).
@@ -66,7 +66,7 @@ _POW2_HIGH = np.array([2.0 ** (32 * i - 1024) for i in range(64)])
 _EXP_MIN, _EXP_MAX = -708.0, 709.0  # the normal range of exp
 
 
-@_straight
+@inlined
 def exp(x):
     """e^x for -708 <= x <= 709 (clipped to that range), float64."""
     x = min(max(x, _EXP_MIN), _EXP_MAX)
@@ -91,7 +91,7 @@ def exp(x):
     return p * _POW2_HIGH[i >> 5] * _POW2_LOW[i & 31]
 
 
-@_straight
+@inlined
 def _sin_poly(r):
     """sin r for |r| <= pi/4: Taylor to r^15 (remainder below 5e-17)."""
     r2 = r * r
@@ -105,7 +105,7 @@ def _sin_poly(r):
     return r + r * r2 * p
 
 
-@_straight
+@inlined
 def _cos_poly(r):
     """cos r for |r| <= pi/4: Taylor to r^16 (remainder below 3e-18)."""
     r2 = r * r
@@ -119,7 +119,7 @@ def _cos_poly(r):
     return 1.0 - 0.5 * r2 + r2 * r2 * p
 
 
-@_straight
+@inlined
 def sincos(x):
     """(sin x, cos x) for |x| <= 1e5 rad, float64."""
     k = np.floor(x * (2.0 / math.pi) + 0.5)

@@ -21,10 +21,9 @@ step of the highest sample so far is settled, and a later, higher sample can onl
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from tolerance.physics import observe
-from tolerance.physics.block_kernels import block_kernel, run_blocks
+from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
 from tolerance.physics.linear import (
     BLOCK,
     F_Q,
@@ -46,8 +45,7 @@ from tolerance.physics.linear import (
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.roll import RollVehicles
-from tolerance.physics.trajectory import (COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, ir_inlined, near,
-                                          rates_at, redo)  # fmt: skip
+from tolerance.physics.trajectory import COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, near, rates_at, redo
 
 # Rows of a block's trajectory state (flat argument, trajectory.flat_index): h, V, gamma and
 # their rates at the last sample; its Mach interval (nodes, each coefficient's value at the left
@@ -67,7 +65,6 @@ NEWEST = SLOTS + (N_SLOTS - 1) * N_FLIGHT
 N_TRAJ = SLOTS + N_SLOTS * N_FLIGHT
 N_STATE = 5  # rows of the angular state: Re delta, Im delta, Re Omega, Im Omega, p (linear.entry_rows)
 
-inlined = njit(cache=True, error_model="numpy", forceinline=True)  # no contraction: trajectory.py's arithmetic
 
 
 @ir_inlined

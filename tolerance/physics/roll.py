@@ -32,10 +32,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
 from tolerance.physics import observe
-from tolerance.physics.block_kernels import block_kernel, run_blocks
+from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
 from tolerance.physics.trajectory import (
     COEFFICIENTS,
@@ -45,7 +44,6 @@ from tolerance.physics.trajectory import (
     air_at,
     conditions,
     flat_index,
-    ir_inlined,
     near,
     rates_at,
     redo,
@@ -131,9 +129,6 @@ def rotate_to_offset_frame(dy, dz, cm0, cn0):
     Returns (|offset|, C_m0', C_n0'), arrays of the broadcast shape."""
     dy, dz, cm0, cn0 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (dy, dz, cm0, cn0)))
     return (np.hypot(dy, dz), *turn_about_x(cm0, cn0, np.arctan2(dz, dy)))
-
-
-inlined = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
 
 
 @ir_inlined

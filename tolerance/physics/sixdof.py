@@ -33,7 +33,7 @@ from numba import njit
 
 from tolerance.physics.aero import AeroTables, lookup_row
 from tolerance.physics.atmosphere import AtmosphereTable, grid_cell, on_cell
-from tolerance.physics.block_kernels import block_kernel, run_blocks
+from tolerance.physics.block_kernels import block_kernel, ir_inlined, run_blocks
 from tolerance.physics.elementary import EXP_SMALL_MAX, atan2_upper, exp_small
 from tolerance.physics.observe import N_OBS, P_MAX_Q, PCR_MAX_Q, new_observations, observe_step
 from tolerance.physics.trajectory import Earth
@@ -176,12 +176,9 @@ def _altitude(x, y, z, radius):
     return np.sqrt(x * x + y * y + (z - radius) ** 2) - radius
 
 
-# Compiled into the kernel, so that the fixed row length of the block arrays is known there
-# (the loops over the vehicles j then vectorise).
-inline = njit(cache=True, error_model="numpy", inline="always")
-
-
-@inline
+# The block's helpers are compiled into the kernel by numba (ir_inlined), so that the fixed row
+# length of the block arrays is known there (the loops over the vehicles j then vectorise).
+@ir_inlined
 def _derivative(s, m, par, coef, nodes, atm, log_rho, rho, sound, h0, dh, radius, g0, frozen, ds, aux, work):
     """ds = d(state)/dt of the first m states s (N_STATE, BLOCK) of a block; aux (N_AUX, BLOCK)
     the flight conditions there; work (N_WORK, BLOCK) scratch, whose coefficient rows are
@@ -287,7 +284,7 @@ def _derivative(s, m, par, coef, nodes, atm, log_rho, rho, sound, h0, dh, radius
             ds[3, j], ds[4, j], ds[5, j] = ds[3, j] + k * cx, ds[4, j] + k * cy, ds[5, j] + k * cz
 
 
-@inline
+@ir_inlined
 def _copy(dst, jd, src, js):
     """dst[:, jd] = src[:, js] (2-D), row by row: a slice assignment would compile numba's
     shape-mismatch message (half the kernel's compile time)."""
@@ -295,7 +292,7 @@ def _copy(dst, jd, src, js):
         dst[i, jd] = src[i, js]
 
 
-@inline
+@ir_inlined
 def _block(vs, state0, par, coef, atm, n_nodes):
     """The vehicles vs of a block in arrays of row length BLOCK, a row per quantity: states,
     parameters, Mach tables, atmosphere rows and the derivative's scratch rows (holding the

@@ -15,12 +15,11 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
-from numba import njit
 
 from tolerance.physics import elementary
 from tolerance.physics.aero import AeroTables, MachGrid, mach_interval
 from tolerance.physics.atmosphere import Atmosphere, StandardAtmosphere, tabulate_atmosphere
-from tolerance.physics.block_kernels import block_kernel, run_blocks
+from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
 
 
 @dataclass(frozen=True)
@@ -194,13 +193,6 @@ def _interval_tables(grid: MachGrid, aero: AeroTables) -> np.ndarray:
     n = max(getattr(aero, name).shape[0] for name in COEFFICIENTS)
     return np.ascontiguousarray(grid.intervals(np.stack([np.broadcast_to(getattr(aero, name), (n, aero.mach.size))
                                                          for name in COEFFICIENTS], axis=1)))  # fmt: skip
-
-
-inlined = njit(cache=True, error_model="numpy", forceinline=True, no_cpython_wrapper=True)
-# Inlined by numba itself, for the small helpers called with a constant row or coefficient: a
-# forceinline function is compiled once for every constant it is called with (numba types a
-# constant argument as its literal value), tens of compilations a kernel.
-ir_inlined = njit(cache=True, error_model="numpy", inline="always")
 
 
 @ir_inlined
