@@ -12,32 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from tolerance.campaign.sampling import U_MAX, U_MIN, inverse_cdf
 from tolerance.models import get_model
 from tolerance.models.batch import make_batch, shared_flight
 from tolerance.models.outcome import nonfinite
 from tolerance.specs.campaign import CampaignSpec
-from tolerance.specs.distributions import Polar
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig, numeric_fields
-
-ENDS = np.array([U_MIN, U_MAX])
-# A polar offset at its largest radius in five directions (the angle's quantiles), and at its smallest.
-ANGLE_QUANTILES = np.array([U_MIN, 0.25, 0.5, 0.75, U_MAX])
 
 
 def extreme_vehicles(campaign: CampaignSpec) -> list[tuple[str, dict[str, float]]]:
     """(tolerance key, {field: value}) of every extreme vehicle, one tolerance varied at a time."""
-    out = []
-    for key, dist in campaign.tolerances.items():
-        if isinstance(dist, Polar):
-            low, high = inverse_cdf(dist.radius, ENDS)
-            y, z = Polar.fields(key)
-            for radius, angle in [(high, a) for a in inverse_cdf(dist.angle, ANGLE_QUANTILES)] + [(low, 0.0)]:
-                out.append((key, {y: radius * np.cos(angle), z: radius * np.sin(angle)}))
-        else:
-            out += [(key, {key: value}) for value in inverse_cdf(dist, ENDS)]
-    return out
+    return [(key, values) for key, dist in campaign.tolerances.items() for values in dist.extreme_values(key)]
 
 
 def top_altitude_ft(campaign: CampaignSpec, vehicle: VehicleConfig) -> float:

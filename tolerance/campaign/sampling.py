@@ -35,25 +35,14 @@ import math
 import warnings
 
 import numpy as np
-from scipy import special, stats
+from scipy import special
 from scipy.stats import qmc
 
 from tolerance.specs.campaign import SAMPLE_ID, SEED_BLOCK, CampaignSpec
-from tolerance.specs.distributions import (
-    Fixed,
-    LogNormal,
-    Normal,
-    Polar,
-    Rayleigh,
-    TruncNormal,
-    Uniform,
-)
+from tolerance.specs.distributions import U_MAX, U_MIN
 
-__all__ = ["SEED_BLOCK", "block_generator", "chunk_ranges", "columns_from_uniforms", "correlate", "frozen",
-           "inverse_cdf", "normal_dimensions", "sample_columns", "uniform_dimensions", "uniforms", "uniforms_of_normal"]  # fmt: skip
-
-U_MIN = 2.0**-53
-U_MAX = 1.0 - 2.0**-53
+__all__ = ["SEED_BLOCK", "U_MAX", "U_MIN", "block_generator", "chunk_ranges", "columns_from_uniforms", "correlate",
+           "normal_dimensions", "sample_columns", "uniform_dimensions", "uniforms", "uniforms_of_normal"]  # fmt: skip
 
 
 def block_generator(seed: int, block: int) -> np.random.Generator:
@@ -159,41 +148,6 @@ def _gaussian_copula(u: np.ndarray, spec: CampaignSpec) -> np.ndarray:
     return u
 
 
-def frozen(dist: Normal | TruncNormal | Uniform | LogNormal | Rayleigh):
-    """The scipy.stats frozen distribution of a (non-fixed) scalar tolerance."""
-    if isinstance(dist, Normal):
-        return stats.norm(dist.mean, dist.std)
-    if isinstance(dist, TruncNormal):
-        a, b = (dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std
-        return stats.truncnorm(a, b, loc=dist.mean, scale=dist.std)
-    if isinstance(dist, Uniform):
-        return stats.uniform(dist.low, dist.high - dist.low)
-    if isinstance(dist, LogNormal):
-        return stats.lognorm(s=dist.sigma, scale=dist.median)
-    if isinstance(dist, Rayleigh):
-        return stats.rayleigh(scale=dist.scale)
-    raise TypeError(f"not a scalar distribution with a density: {dist!r}")
-
-
-def inverse_cdf(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh, u: np.ndarray) -> np.ndarray:
-    """Values of a scalar distribution at probabilities `u` (its quantile function).
-
-    Parameters
-    ----------
-    dist : a scalar tolerance distribution.
-    u : ndarray, shape (n,), in (0, 1).
-
-    Returns
-    -------
-    x : ndarray, shape (n,), float64, in the unit of the perturbed field.
-    """
-    u = np.asarray(u, dtype=float)
-    if isinstance(dist, Fixed):
-        return np.full(u.shape, dist.value)
-    x = frozen(dist).ppf(u)
-    return np.clip(x, dist.low, dist.high) if isinstance(dist, (TruncNormal, Uniform)) else x
-
-
 def sample_columns(spec: CampaignSpec, start: int, stop: int) -> dict[str, np.ndarray]:
     """The sampled columns of samples [start, stop).
 
@@ -218,18 +172,11 @@ def sample_columns(spec: CampaignSpec, start: int, stop: int) -> dict[str, np.nd
 
 def columns_from_uniforms(spec: CampaignSpec, u: np.ndarray, sample_id: np.ndarray) -> dict[str, np.ndarray]:
     """The sampled columns (as `sample_columns`) of design points `u`, shape (n, n_dimensions),
-    after the copula and in (0, 1), with ids `sample_id` (n,): each tolerance's inverse CDF."""
+    after the copula and in (0, 1), with ids `sample_id` (n,): each tolerance's draw (its inverse CDF)."""
     columns: dict[str, np.ndarray] = {SAMPLE_ID: np.asarray(sample_id, dtype=np.int64)}
     i = 0
     for key, dist in spec.tolerances.items():
-        if isinstance(dist, Polar):
-            radius, angle = inverse_cdf(dist.radius, u[:, i]), inverse_cdf(dist.angle, u[:, i + 1])
-            y, z = Polar.fields(key)
-            columns[y], columns[z] = radius * np.cos(angle), radius * np.sin(angle)
-            r_column, angle_column = Polar.info_columns(key)
-            columns[r_column], columns[angle_column] = radius, angle
-            i += 2
-        else:
-            columns[key] = inverse_cdf(dist, u[:, i])
-            i += 1
+        k = len(dist.uniform_labels(key))
+        columns |= dist.draw(key, u[:, i : i + k])
+        i += k
     return columns

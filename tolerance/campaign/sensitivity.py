@@ -39,7 +39,6 @@ from tolerance.models import evaluator
 from tolerance.models.batch import make_batch
 from tolerance.models.represented import check_flies
 from tolerance.specs.campaign import CampaignSpec
-from tolerance.specs.distributions import Fixed
 from tolerance.specs.limits import check_runs_memory
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
@@ -133,7 +132,7 @@ def _halved(campaign: CampaignSpec, vehicle: VehicleConfig, model: str, nominal:
     rows = []
     for key, dist in campaign.tolerances.items():
         row = {"tolerance": f"{PREFIX}{key}", "runs": 0}
-        if isinstance(dist, Fixed):
+        if not dist.varies:
             rows.append(row | {"p_if_halved": np.nan, "ci_low": np.nan, "ci_high": np.nan, "ess_events": np.nan, "how": "fixed"})
             continue
         half = scaled(campaign, [f"{PREFIX}{key}"], HALF)

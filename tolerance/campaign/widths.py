@@ -16,12 +16,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from tolerance.campaign.sampling import frozen
 from tolerance.specs.campaign import CampaignSpec
-from tolerance.specs.distributions import Fixed, Polar, support
+from tolerance.specs.distributions import DISTRIBUTIONS
 from tolerance.specs.loading import SpecError, build
 
-WIDTH_FIELDS = {"normal": "std", "truncnormal": "std", "lognormal": "sigma", "rayleigh": "scale"}
 PREFIX = "tolerances."
 
 
@@ -44,19 +42,15 @@ def resolve(campaign: CampaignSpec, path: str) -> tuple[str, tuple[str, ...]]:
 
 def default_paths(campaign: CampaignSpec) -> list[str]:
     """Every tolerance that has a width (all but the fixed ones), as width paths."""
-    return [f"{PREFIX}{k}" for k, d in campaign.tolerances.items() if not isinstance(d, Fixed)]
+    return [f"{PREFIX}{k}" for k, d in campaign.tolerances.items() if d.varies]
 
 
 def _scale_dist(rule: dict[str, Any], s: float, path: str) -> dict[str, Any]:
     name = rule["dist"]
-    if name in WIDTH_FIELDS:
-        return {**rule, WIDTH_FIELDS[name]: rule[WIDTH_FIELDS[name]] * s}
-    if name == "uniform":
-        centre, half = 0.5 * (rule["low"] + rule["high"]), 0.5 * (rule["high"] - rule["low"])
-        return {**rule, "low": centre - s * half, "high": centre + s * half}
-    if name == "polar":
-        return {**rule, "radius": _scale_dist(rule["radius"], s, path)}
-    raise SpecError(f"--scale {path}: a `{name}` tolerance has no width to scale")
+    scaled_rule = DISTRIBUTIONS[name].scale_rule(rule, s)
+    if scaled_rule is None:
+        raise SpecError(f"--scale {path}: a `{name}` tolerance has no width to scale")
+    return scaled_rule
 
 
 def _scale_node(rule: dict[str, Any], sub: tuple[str, ...], s: float, path: str) -> dict[str, Any]:
@@ -65,9 +59,10 @@ def _scale_node(rule: dict[str, Any], sub: tuple[str, ...], s: float, path: str)
     head, tail = sub[0], sub[1:]
     if isinstance(rule.get(head), dict):
         return {**rule, head: _scale_node(rule[head], tail, s, path)}
-    if not tail and head == WIDTH_FIELDS.get(rule["dist"]):
+    width = getattr(DISTRIBUTIONS[rule["dist"]], "width_field", None)
+    if not tail and head == width:
         return {**rule, head: rule[head] * s}
-    widths = f"`{WIDTH_FIELDS[rule['dist']]}`" if rule["dist"] in WIDTH_FIELDS else "none by field (name the tolerance itself)"
+    widths = f"`{width}`" if width else "none by field (name the tolerance itself)"
     raise SpecError(f"--scale {path}: `{head}` is not the width of a `{rule['dist']}` (its width field: {widths})")
 
 
@@ -80,31 +75,24 @@ def scaled(campaign: CampaignSpec, paths: list[str], s: float) -> CampaignSpec:
     return build(CampaignSpec, data, f"campaign {campaign.name!r} with widths scaled by {s:g}")
 
 
-def _parts(key: str, dist) -> list[tuple[str, Any]]:
-    """(sampled column, scalar distribution) of each drawn part of a tolerance."""
-    if isinstance(dist, Polar):
-        return list(zip(Polar.info_columns(key), (dist.radius, dist.angle)))
-    return [(key, dist)]
-
-
 def log_density_ratio(base: CampaignSpec, other: CampaignSpec, samples: pd.DataFrame) -> np.ndarray:
     """log f_other(x) - log f_base(x) of each sample (n,): the factor that turns a weight for
     `base`'s tolerances into one for `other`'s (same keys, independent tolerances that differ)."""
     total = np.zeros(len(samples))
     for key, dist in other.tolerances.items():
-        for (column, new), (_, old) in zip(_parts(key, dist), _parts(key, base.tolerances[key])):
+        for (column, new), (_, old) in zip(dist.parts(key), base.tolerances[key].parts(key)):
             if new != old:
                 x = samples[column].to_numpy(dtype=float)
-                total += frozen(new).logpdf(x) - frozen(old).logpdf(x)
+                total += new.log_density(x) - old.log_density(x)
     return total
 
 
 def covers(base: CampaignSpec, other: CampaignSpec) -> bool:
     """Whether every value `other` can draw is one `base` can (reweighting needs it)."""
     for key, dist in other.tolerances.items():
-        for (_, new), (_, old) in zip(_parts(key, dist), _parts(key, base.tolerances[key])):
-            lo, _, hi, _ = support(new)
-            old_lo, _, old_hi, _ = support(old)
+        for (_, new), (_, old) in zip(dist.parts(key), base.tolerances[key].parts(key)):
+            lo, _, hi, _ = new.support()
+            old_lo, _, old_hi, _ = old.support()
             if lo < old_lo or hi > old_hi:
                 return False
     return True

@@ -24,7 +24,6 @@ from collections.abc import Iterable, Mapping
 from fnmatch import fnmatchcase
 from types import SimpleNamespace
 
-from tolerance.specs.distributions import Fixed, Polar
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import TENSOR_FIELDS, AeroRow, AeroScale, VehicleConfig, field_info, numeric_fields
 
@@ -143,8 +142,8 @@ def touched_fields(campaign, vehicle: VehicleConfig) -> dict[str, tuple[str, boo
     for path in non_default_fields(vehicle, campaign.set):
         out[path] = (f"set.{path}" if path in campaign.set else path, False)
     for key, dist in campaign.tolerances.items():
-        for path in Polar.fields(key) if isinstance(dist, Polar) else (key,):
-            out[path] = (f"tolerances.{key}", not isinstance(dist, Fixed))
+        for path in dist.fields(key):
+            out[path] = (f"tolerances.{key}", dist.varies)
     return out
 
 

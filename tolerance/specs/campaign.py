@@ -29,7 +29,7 @@ from tolerance.specs.distributions import (
     Tolerance,
     TruncNormal,
     Uniform,
-    support,
+    holds_distributions,
 )
 from tolerance.specs.loading import (
     Overrides,
@@ -281,8 +281,7 @@ class CampaignSpec(Spec):
         owner: dict[str, str] = {SAMPLE_ID: "(the sample id)"}
         for key, dist in tolerances.items():
             _check_path(key, "tolerance key")
-            columns = Polar.fields(key) + Polar.info_columns(key) if isinstance(dist, Polar) else (key,)
-            for column in columns:
+            for column in dist.columns(key):
                 if column in owner:
                     raise ValueError(f"`{column}` is perturbed by both `{owner[column]}` and `{key}`")
                 owner[column] = key
@@ -297,8 +296,8 @@ class CampaignSpec(Spec):
         for path in correlation.paths:
             if path not in tolerances:
                 raise ValueError(f"paths: `{path}` is not a tolerance key (keys: {', '.join(tolerances)})")
-            if isinstance(tolerances[path], Polar):
-                raise ValueError(f"paths: `{path}` is a polar tolerance; only scalar tolerances can be correlated")
+            if not tolerances[path].correlatable:
+                raise ValueError(f"paths: `{path}` is a {tolerances[path].dist} tolerance; only scalar tolerances can be correlated")
         return correlation
 
     @model_validator(mode="before")
@@ -365,7 +364,7 @@ class CampaignSpec(Spec):
     @property
     def perturbed_fields(self) -> tuple[str, ...]:
         """Vehicle fields the campaign samples, in tolerance order (polar keys expanded)."""
-        return tuple(f for key in self.tolerances for f, _ in _field_rules(key, self.tolerances[key]))
+        return tuple(f for key, dist in self.tolerances.items() for f in dist.fields(key))
 
     @property
     def sampled_columns(self) -> tuple[str, ...]:
@@ -379,21 +378,15 @@ class CampaignSpec(Spec):
 
     def column_of(self, path: str) -> str:
         """The sampled column a table path bins: a polar key's radius, else the path itself."""
-        if isinstance(self.tolerances.get(path), Polar):
-            return Polar.info_columns(path)[0]
-        return path
+        dist = self.tolerances.get(path)
+        return path if dist is None else dist.binned_column(path)
 
 
-def _field_rules(key: str, dist: Any) -> list[tuple[str, str]]:
-    """(vehicle field, rule key) pairs of one tolerance."""
-    return [(f, key) for f in Polar.fields(key)] if isinstance(dist, Polar) else [(key, key)]
+holds_distributions(CampaignSpec)  # a distribution registered later is a tolerance too
 
 
 def _sampled_columns(tolerances: dict[str, Any]) -> tuple[str, ...]:
-    columns = [SAMPLE_ID]
-    for key, dist in tolerances.items():
-        columns += list(Polar.fields(key) + Polar.info_columns(key)) if isinstance(dist, Polar) else [key]
-    return tuple(columns)
+    return (SAMPLE_ID, *(column for key, dist in tolerances.items() for column in dist.columns(key)))
 
 
 def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
@@ -419,15 +412,15 @@ def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> Non
             raise missing(f"set.{path}", path)
     notes = []
     for key, dist in campaign.tolerances.items():
-        for field, _ in _field_rules(key, dist):
+        for field, values in dist.field_distributions(key):
             if field not in fields:
                 raise missing(f"tolerances.{key}", field)
             try:
                 check_per_vehicle(vehicle, field)
             except SpecError as exc:
                 raise SpecError(f"`tolerances.{key}`: {exc}") from None
-            if not isinstance(dist, Polar):
-                notes.append(_check_support(key, dist, field_limits(vehicle, field)))
+            if values is not None:
+                notes.append(_check_support(key, values, field_limits(vehicle, field)))
     check_campaign(campaign, vehicle)  # no field its answer's model would leave out
     notes = [note for note in notes if note] + _check_inertias(campaign, vehicle)
     if notes:  # one warning, from one place: shown once however often the campaign is checked
@@ -461,27 +454,6 @@ class SupportWarning(UserWarning):
     """A tolerance can cross a constraint of its field, with a stated, negligible probability."""
 
 
-def _log_beyond(dist: Any, x: float | np.ndarray, above: bool) -> np.ndarray:
-    """ln P(X > x) (above) or ln P(X < x) of a scalar tolerance, X as tolerance.campaign.sampling
-    draws it (the same scipy distributions); logs, so that far tails do not underflow."""
-    from scipy import stats  # here: validating most campaigns needs no scipy.stats (a second to import)
-
-    x = np.asarray(x, dtype=float)
-    if isinstance(dist, Fixed):
-        return np.where(dist.value > x if above else dist.value < x, 0.0, -math.inf)
-    if isinstance(dist, Normal):
-        frozen = stats.norm(dist.mean, dist.std)
-    elif isinstance(dist, TruncNormal):
-        frozen = stats.truncnorm((dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std, dist.mean, dist.std)
-    elif isinstance(dist, Uniform):
-        frozen = stats.uniform(dist.low, dist.high - dist.low)
-    elif isinstance(dist, LogNormal):
-        frozen = stats.lognorm(s=dist.sigma, scale=dist.median)
-    else:
-        frozen = stats.rayleigh(scale=dist.scale)
-    return frozen.logsf(x) if above else frozen.logcdf(x)
-
-
 def _crossing(where: str, what: str, log_p: float, bound: bool = False) -> str | None:
     """Refuse a constraint crossed with a probability above e^LOG_CROSSING; else, when it can be
     crossed with a probability above e^LOG_UNMENTIONED, the note for the warning: what, and the
@@ -502,11 +474,11 @@ def _check_support(key: str, dist: Any, limits: tuple[float, bool, float, bool])
     """The values the distribution takes must satisfy the field's own constraints, but for a
     share of at most e^LOG_CROSSING (then the note of `_crossing`)."""
     low, low_in, high, high_in = limits
-    lo, lo_taken, hi, hi_taken = support(dist)
+    lo, lo_taken, hi, hi_taken = dist.support()
     if lo < low or (lo == low and lo_taken and not low_in) or hi > high or (hi == high and hi_taken and not high_in):
         allowed = f"{'[' if low_in else '('}{low}, {high}{']' if high_in else ')'}"
-        log_p = np.logaddexp(_log_beyond(dist, low, above=False) if lo <= low else -math.inf,
-                             _log_beyond(dist, high, above=True) if hi >= high else -math.inf)  # fmt: skip
+        log_p = np.logaddexp(dist.log_beyond(low, above=False) if lo <= low else -math.inf,
+                             dist.log_beyond(high, above=True) if hi >= high else -math.inf)  # fmt: skip
         return _crossing(f"tolerances.{key}", f"`{key}` ({dist.dist}) outside {allowed}", float(log_p))
     return None
 
@@ -525,10 +497,10 @@ def _check_inertias(campaign: CampaignSpec, vehicle: VehicleConfig) -> list[str]
     roll, notes = dist_of(roll_path), []
     for path in ("mass.pitch_inertia_slug_ft2", "mass.yaw_inertia_slug_ft2"):
         lateral = dist_of(path) if path in fields else None
-        if lateral is None or support(roll)[2] < support(lateral)[0]:
+        if lateral is None or roll.support()[2] < lateral.support()[0]:
             continue
         grid = np.linspace(fields[roll_path], fields[path], 2001)
-        log_p = np.logaddexp(_log_beyond(roll, grid, above=True), _log_beyond(lateral, grid, above=False)).min()
+        log_p = np.logaddexp(roll.log_beyond(grid, above=True), lateral.log_beyond(grid, above=False)).min()
         notes.append(_crossing("tolerances", f"I_x reaching `{path}` (Eq. 18 needs I > I_x)", float(log_p), bound=True))
     return [note for note in notes if note]
 

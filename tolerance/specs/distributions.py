@@ -14,7 +14,7 @@ docs/physics.md, "Tolerance practice").
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union, get_args, get_origin
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
@@ -26,19 +26,49 @@ from tolerance.specs.vehicle import Positive, Spec
 MAX_TRUNCATION_SIGMA = 30.0
 
 
-class Scalar(Spec):
-    """A distribution of one field: one uniform dimension of the campaign's design, and one
-    standard-normal coordinate of the importance sampler's space, u = Phi(z)."""
+# Uniforms are kept in [U_MIN, U_MAX] so that every inverse CDF is finite (tolerance.campaign.sampling).
+U_MIN = 2.0**-53
+U_MAX = 1.0 - 2.0**-53
+ENDS = np.array([U_MIN, U_MAX])
 
-    @staticmethod
-    def uniform_labels(key: str) -> tuple[str, ...]:
+
+class Distribution(Spec):
+    """What every tolerance rule owns: the vehicle fields it perturbs and the columns it adds,
+    its dimensions in the campaign's uniform design and in the importance sampler's
+    standard-normal space, the draw from its uniforms, and its width. A new rule is a subclass
+    with a `dist` literal and `register_distribution(cls)`; nothing else changes."""
+
+    def fields(self, key: str) -> tuple[str, ...]:
+        """The vehicle fields the rule `key` perturbs."""
+        return (key,)
+
+    def columns(self, key: str) -> tuple[str, ...]:
+        """Its sampled columns (tolerance.campaign.sampling.sample_columns), in their order."""
+        return self.fields(key)
+
+    def uniform_labels(self, key: str) -> tuple[str, ...]:
         """Labels of the campaign's uniform dimensions this tolerance draws."""
         return (key,)
 
-    @staticmethod
-    def normal_labels(key: str) -> tuple[str, ...]:
+    def normal_labels(self, key: str) -> tuple[str, ...]:
         """Labels of its coordinates in the importance sampler's standard-normal space."""
         return (key,)
+
+    def binned_column(self, key: str) -> str:
+        """The sampled column a table path `key` bins."""
+        return key
+
+    correlatable: ClassVar[bool] = True  # takes part in the Gaussian copula (one uniform dimension)
+    varies: ClassVar[bool] = True  # draws more than one value: a sample, not a constant
+
+
+class Scalar(Distribution):
+    """A distribution of one field: one uniform dimension of the campaign's design, and one
+    standard-normal coordinate of the importance sampler's space, u = Phi(z). A subclass gives
+    its scipy.stats distribution (`frozen`), its `support` and, when it has one, its
+    `width_field`; the inverse CDF, log-tails and width scaling follow."""
+
+    width_field: ClassVar[str | None] = None  # the parameter a width scaling multiplies
 
     @staticmethod
     def uniforms_of_normal(z: np.ndarray) -> np.ndarray:
@@ -47,12 +77,71 @@ class Scalar(Spec):
         z = -inf and +inf; nothing wraps round."""
         return special.ndtr(z)
 
+    def frozen(self):
+        """The scipy.stats frozen distribution (scipy.stats imported only when asked: validating
+        most campaigns needs none of it, a second to import)."""
+        raise TypeError(f"not a scalar distribution with a density: {self!r}")
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        """(low, low_attained, high, high_attained): the closure of the values the distribution
+        takes, and whether each end is itself taken (a lognormal never reaches 0)."""
+        return -math.inf, False, math.inf, False
+
+    def inverse_cdf(self, u: np.ndarray) -> np.ndarray:
+        """Values at probabilities `u` (n,) in (0, 1): the quantile function, float64 (n,), in
+        the unit of the perturbed field."""
+        return self.frozen().ppf(np.asarray(u, dtype=float))
+
+    def log_beyond(self, x: float | np.ndarray, above: bool) -> np.ndarray:
+        """ln P(X > x) (above) or ln P(X < x), X as the sampler draws it; logs, so that far
+        tails do not underflow."""
+        x = np.asarray(x, dtype=float)
+        frozen = self.frozen()
+        return frozen.logsf(x) if above else frozen.logcdf(x)
+
+    def log_density(self, x: np.ndarray) -> np.ndarray:
+        """ln f(x) of values x (n,)."""
+        return self.frozen().logpdf(x)
+
+    @classmethod
+    def scale_rule(cls, rule: dict[str, Any], s: float) -> dict[str, Any] | None:
+        """The rule (its fields as a dict) with its width multiplied by s; None when it has no width."""
+        return None if cls.width_field is None else {**rule, cls.width_field: rule[cls.width_field] * s}
+
+    def draw(self, key: str, u: np.ndarray) -> dict[str, np.ndarray]:
+        """Its sampled columns of its design uniforms u (n, 1)."""
+        return {key: self.inverse_cdf(u[:, 0])}
+
+    def parts(self, key: str) -> list[tuple[str, Scalar]]:
+        """(sampled column, scalar distribution) of each drawn part."""
+        return [(key, self)]
+
+    def field_distributions(self, key: str) -> list[tuple[str, Scalar | None]]:
+        """(vehicle field, the distribution its values follow, None when not one scalar)."""
+        return [(key, self)]
+
+    def extreme_values(self, key: str) -> list[dict[str, float]]:
+        """{field: value} of each extreme vehicle of this tolerance alone: its ends."""
+        return [{key: value} for value in self.inverse_cdf(ENDS)]
+
 
 class Fixed(Scalar):
     """A constant: the field takes `value` in every sample."""
 
     dist: Literal["fixed"]
     value: float = Field(description="the field's value in every sample, in the field's unit")
+
+    varies: ClassVar[bool] = False
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return self.value, True, self.value, True
+
+    def inverse_cdf(self, u: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(u), self.value)
+
+    def log_beyond(self, x: float | np.ndarray, above: bool) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        return np.where(self.value > x if above else self.value < x, 0.0, -math.inf)
 
 
 class Normal(Scalar):
@@ -66,8 +155,25 @@ class Normal(Scalar):
         "std = x/3; use `fixed` for a constant"
     )
 
+    width_field: ClassVar[str] = "std"
 
-class TruncNormal(Scalar):
+    def frozen(self):
+        from scipy import stats
+
+        return stats.norm(self.mean, self.std)
+
+
+class Bounded(Scalar):
+    """A scalar drawn within [low, high] (the subclass's fields), both ends taken."""
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return self.low, True, self.high, True
+
+    def inverse_cdf(self, u: np.ndarray) -> np.ndarray:
+        return np.clip(super().inverse_cdf(u), self.low, self.high)
+
+
+class TruncNormal(Bounded):
     """A normal(mean, std) restricted to [low, high] (mean may lie outside the interval): for
     parts screened by inspection (nothing outside the limits flies) or a quantity held within
     hard bounds. Do not truncate only to cut the tails: they carry the rare failures."""
@@ -90,8 +196,16 @@ class TruncNormal(Scalar):
             )
         return self
 
+    width_field: ClassVar[str] = "std"  # the bounds stay
 
-class Uniform(Scalar):
+    def frozen(self):
+        from scipy import stats
+
+        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+        return stats.truncnorm(a, b, loc=self.mean, scale=self.std)
+
+
+class Uniform(Bounded):
     """Equally likely anywhere in [low, high]: for a quantity known only to lie within limits."""
 
     dist: Literal["uniform"]
@@ -103,6 +217,17 @@ class Uniform(Scalar):
         if self.low >= self.high:
             raise ValueError(f"low must be below high (low = {self.low}, high = {self.high})")
         return self
+
+    def frozen(self):
+        from scipy import stats
+
+        return stats.uniform(self.low, self.high - self.low)
+
+    @classmethod
+    def scale_rule(cls, rule: dict[str, Any], s: float) -> dict[str, Any]:
+        """The half-width about the centre scaled."""
+        centre, half = 0.5 * (rule["low"] + rule["high"]), 0.5 * (rule["high"] - rule["low"])
+        return {**rule, "low": centre - s * half, "high": centre + s * half}
 
 
 class LogNormal(Scalar):
@@ -116,6 +241,16 @@ class LogNormal(Scalar):
         "gives sigma = ln(1 + x/100)/3"
     )
 
+    width_field: ClassVar[str] = "sigma"
+
+    def frozen(self):
+        from scipy import stats
+
+        return stats.lognorm(s=self.sigma, scale=self.median)
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return 0.0, False, math.inf, False
+
 
 class Rayleigh(Scalar):
     """Magnitude of a 2-D offset whose two components are independent normal(0, scale): the
@@ -128,10 +263,19 @@ class Rayleigh(Scalar):
         "met by 99.73 % of parts gives scale = T/3.44"
     )
 
+    width_field: ClassVar[str] = "scale"
 
-ScalarDist = Annotated[
-    Union[Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh], Field(discriminator="dist")
-]
+    def frozen(self):
+        from scipy import stats
+
+        return stats.rayleigh(scale=self.scale)
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return 0.0, False, math.inf, False
+
+
+SCALARS: list[type[Scalar]] = [Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh]
+ScalarDist = Annotated[Union[tuple(SCALARS)], Field(discriminator="dist")]
 
 
 def describe(dist: Spec) -> str:
@@ -145,23 +289,11 @@ def full_turn() -> Uniform:
     return Uniform(dist="uniform", low=0.0, high=2.0 * math.pi)
 
 
-def support(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> tuple[float, bool, float, bool]:
-    """(low, low_attained, high, high_attained): the closure of the values the distribution
-    takes, and whether each end is itself taken (a lognormal never reaches 0)."""
-    if isinstance(dist, Fixed):
-        return dist.value, True, dist.value, True
-    if isinstance(dist, (TruncNormal, Uniform)):
-        return dist.low, True, dist.high, True
-    if isinstance(dist, (LogNormal, Rayleigh)):
-        return 0.0, False, math.inf, False
-    return -math.inf, False, math.inf, False
-
-
 # The unit of a polar key's fields where it is not ft: a tilt is an angle.
 POLAR_UNITS = {"asymmetry.principal_axis_tilt": "rad"}
 
 
-class Polar(Spec):
+class Polar(Distribution):
     """A 2-D offset: y = r cos(angle), z = r sin(angle), with r and angle independent.
 
     The rule key `k` perturbs the fields `k_y_<unit>` and `k_z_<unit>`, the unit ft unless
@@ -177,10 +309,10 @@ class Polar(Spec):
     @field_validator("radius")
     @classmethod
     def _not_negative(cls, radius: Any) -> Any:
-        if support(radius)[0] < 0:
+        if radius.support()[0] < 0:
             raise ValueError(
                 f"a radius must not be negative, and a `{radius.dist}` radius can be "
-                f"(lowest value {support(radius)[0]}); use rayleigh, lognormal, or bounds >= 0"
+                f"(lowest value {radius.support()[0]}); use rayleigh, lognormal, or bounds >= 0"
             )
         return radius
 
@@ -227,7 +359,88 @@ class Polar(Spec):
         angle_u = np.mod(np.arctan2(z[:, 1], z[:, 0]) - self.angle.low, turn) / turn
         return np.column_stack([radius_u, angle_u])
 
+    correlatable: ClassVar[bool] = False
 
-Tolerance = Annotated[
-    Union[Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh, Polar], Field(discriminator="dist")
-]
+    def columns(self, key: str) -> tuple[str, ...]:
+        return self.fields(key) + self.info_columns(key)
+
+    def binned_column(self, key: str) -> str:
+        """A polar key bins its radius."""
+        return self.info_columns(key)[0]
+
+    def draw(self, key: str, u: np.ndarray) -> dict[str, np.ndarray]:
+        """y = r cos(angle), z = r sin(angle), then the radius and angle, of uniforms (n, 2)."""
+        radius, angle = self.radius.inverse_cdf(u[:, 0]), self.angle.inverse_cdf(u[:, 1])
+        (y, z), (r_column, angle_column) = self.fields(key), self.info_columns(key)
+        return {y: radius * np.cos(angle), z: radius * np.sin(angle), r_column: radius, angle_column: angle}
+
+    def parts(self, key: str) -> list[tuple[str, Scalar]]:
+        return list(zip(self.info_columns(key), (self.radius, self.angle)))
+
+    def field_distributions(self, key: str) -> list[tuple[str, Scalar | None]]:
+        return [(field, None) for field in self.fields(key)]
+
+    def extreme_values(self, key: str) -> list[dict[str, float]]:
+        """At its largest radius in five directions (the angle's quantiles), and at its smallest."""
+        low, high = self.radius.inverse_cdf(ENDS)
+        y, z = self.fields(key)
+        angles = self.angle.inverse_cdf(ANGLE_QUANTILES)
+        return [{y: radius * np.cos(angle), z: radius * np.sin(angle)} for radius, angle in [(high, a) for a in angles] + [(low, 0.0)]]
+
+    @classmethod
+    def scale_rule(cls, rule: dict[str, Any], s: float) -> dict[str, Any] | None:
+        """Its radius's width scaled."""
+        radius = DISTRIBUTIONS[rule["radius"]["dist"]].scale_rule(rule["radius"], s)
+        return None if radius is None else {**rule, "radius": radius}
+
+
+ANGLE_QUANTILES = np.array([U_MIN, 0.25, 0.5, 0.75, U_MAX])
+Tolerance = Annotated[Union[(*SCALARS, Polar)], Field(discriminator="dist")]
+# dist name -> class, every rule a campaign can give (register_distribution adds to it)
+DISTRIBUTIONS: dict[str, type[Distribution]] = {get_args(c.model_fields["dist"].annotation)[0]: c for c in (*SCALARS, Polar)}
+# Spec classes with a field of a distribution (rebuilt when one is registered): Polar, then the campaign.
+_HOLDERS: list[type[Spec]] = [Polar]
+
+
+def holds_distributions(model: type[Spec]) -> type[Spec]:
+    """Mark a Spec class whose fields take tolerance rules (ScalarDist or Tolerance): it is
+    rebuilt to accept a distribution registered later."""
+    _HOLDERS.append(model)
+    return model
+
+
+def register_distribution(cls: type[Scalar]) -> type[Scalar]:
+    """Add a scalar distribution class (a `dist` literal, `frozen`, `support`, and `width_field`
+    or `scale_rule` when it has a width) to every campaign rule, a polar radius and angle too."""
+    (name,) = get_args(cls.model_fields["dist"].annotation)
+    DISTRIBUTIONS[name] = cls
+    SCALARS[:] = [c for c in SCALARS if c.model_fields["dist"].annotation != cls.model_fields["dist"].annotation] + [cls]
+    _rebuild()
+    return cls
+
+
+def unregister_distribution(name: str) -> None:
+    """Remove a distribution added by register_distribution."""
+    cls = DISTRIBUTIONS.pop(name)
+    SCALARS.remove(cls)
+    _rebuild()
+
+
+def _rebuild() -> None:
+    for model in _HOLDERS:
+        for info in model.__pydantic_fields__.values():
+            info.annotation = _widened(info.annotation)
+        model.model_rebuild(force=True)
+
+
+def _widened(annotation: Any) -> Any:
+    """`annotation` with every union of distribution classes replaced by today's (the scalars,
+    and Polar where it had it)."""
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is Annotated:
+        return Annotated[(_widened(args[0]), *annotation.__metadata__)]
+    if origin is Union and all(isinstance(a, type) and issubclass(a, Distribution) for a in args):
+        return Union[(*SCALARS, *([Polar] if Polar in args else []))]
+    if origin in (dict, list):
+        return origin[tuple(_widened(a) for a in args)]
+    return annotation
