@@ -27,7 +27,7 @@ import pandas as pd
 from tolerance.campaign.runner import run_campaign
 from tolerance.campaign.tables import clopper_pearson
 from tolerance.gate import evaluate
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 from tolerance.specs.loading import SpecError
 
 

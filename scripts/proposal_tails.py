@@ -21,7 +21,7 @@ import numpy as np
 
 from tolerance.campaign.rare_event import campaign_evaluator, importance_lockin
 from tolerance.campaign.sampling import normal_dimensions
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 
 BATCH = 65536
 PILOT_SEED = 777

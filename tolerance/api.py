@@ -52,7 +52,7 @@ def vehicle(config: str | Path | VehicleConfig, overrides: Overrides | None = No
         for path_value in override_pairs(overrides):
             set_path(values, *path_value)
         return build(VehicleConfig, values, "vehicle config") if overrides else config
-    from tolerance.specs.campaign import is_campaign
+    from tolerance.specs.campaign_file import is_campaign
 
     data = read_yaml(config)
     if is_campaign(data):
@@ -79,7 +79,7 @@ class Campaign:
     @classmethod
     def from_yaml(cls, path: str | Path, overrides: Overrides | None = None) -> Campaign:
         """The campaign file at `path`; a vehicle config is refused in one line."""
-        from tolerance.specs.campaign import is_campaign
+        from tolerance.specs.campaign_file import is_campaign
         from tolerance.specs.loading import read_yaml
 
         data = read_yaml(path)
@@ -99,7 +99,7 @@ class Campaign:
 
     @classmethod
     def _resolved(cls, data: dict, path: Path, pairs: tuple) -> Campaign:
-        from tolerance.specs.campaign import resolve_campaign
+        from tolerance.models.campaigns import resolve_campaign
 
         spec, resolved = resolve_campaign(data, path, pairs)
         return cls(spec, resolved, copy.deepcopy(data), path, pairs)  # the caller's dict may change later
@@ -116,7 +116,7 @@ class Campaign:
 
     @property
     def vehicle_path(self) -> Path:
-        from tolerance.specs.campaign import vehicle_file
+        from tolerance.specs.campaign_file import vehicle_file
 
         return vehicle_file(self.path, self.spec)
 
@@ -124,10 +124,13 @@ class Campaign:
         """What `tolerance validate` says of a valid campaign: `screen_blind_to` the fields its
         screen leaves out, the truth giving the answer (tolerance.models.represented);
         `cannot_pass` why its fixed truth budget cannot pass the gate, else None
-        (tolerance.specs.budget.budget_note)."""
+        (tolerance.specs.budget.budget_note). SpecError when the run would need more memory
+        than the machine has (a run checks it again with its --jobs)."""
         from tolerance.models.represented import blind_screen
         from tolerance.specs.budget import budget_note
+        from tolerance.specs.limits import check_memory
 
+        check_memory(self.spec, self.vehicle)
         gate = self.spec.gate
         need, cannot = budget_note(self.spec)
         return {

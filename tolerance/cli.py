@@ -62,7 +62,7 @@ def write_table(frame, path: Path) -> None:
 
 
 def cmd_validate(args) -> int:
-    from tolerance.specs.campaign import is_campaign
+    from tolerance.specs.campaign_file import is_campaign
     from tolerance.specs.loading import read_yaml
 
     if not is_campaign(read_yaml(args.config)):

@@ -19,7 +19,8 @@ from tolerance.models.batch import make_batch
 from tolerance.campaign.runner import run_campaign
 from tolerance.cli import main
 from tolerance.models import evaluator
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
 from tolerance.specs.loading import SpecError
 
 from ..conftest import REFERENCE

@@ -48,7 +48,7 @@ def test_the_spin_up_trade(spin_study, capsys):
 
 def _direct_run(out: Path, rate: float) -> dict:
     from tolerance.campaign.runner import run_campaign
-    from tolerance.specs.campaign import load_campaign
+    from tolerance.models.campaigns import load_campaign
 
     campaign, vehicle = load_campaign(BASELINE, [
         "samples=8192", "models.truth=null", "seed=99", f"set.entry.roll_rate_rad_s={rate}",

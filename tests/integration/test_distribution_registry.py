@@ -19,8 +19,10 @@ from tolerance.campaign.allocation import allocate
 from tolerance.campaign.runner import run_campaign
 from tolerance.campaign.sampling import sample_columns
 from tolerance.campaign.widths import covers, default_paths, log_density_ratio, scaled
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
-from tolerance.specs.distributions import Bounded, register_distribution, unregister_distribution
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
+from tolerance.specs.distributions import Bounded
+from tolerance.specs.tolerances import register_distribution, unregister_distribution
 from tolerance.specs.loading import SpecError
 
 BASELINE = Path(__file__).resolve().parents[2] / "configs" / "baseline-tolerances.yaml"

@@ -13,8 +13,10 @@ from tolerance.campaign.runner import run_campaign
 from tolerance.cli import main
 from tolerance.models import get_model, model_names
 from tolerance.models.batch import make_batch
-from tolerance.specs import campaign as campaign_spec
-from tolerance.specs.campaign import SEED_BLOCK, SupportWarning, load_campaign
+from tolerance.specs import support
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
+from tolerance.specs.support import SupportWarning
 from tolerance.specs.loading import SpecError
 
 from ..conftest import CONFIGS
@@ -87,7 +89,7 @@ def test_simulate_with_the_sampled_values_as_set_overrides(full_run, capsys):
 def test_a_draw_outside_its_field_stops_the_run_with_its_sample_id(tmp_path, monkeypatch, capsys):
     """With the 8-sigma rule relaxed (so that a wide normal on the mass is accepted), the first
     negative mass drawn stops the run: exit 2, naming the sample and the field."""
-    monkeypatch.setattr(campaign_spec, "LOG_CROSSING", 0.0)
+    monkeypatch.setattr(support, "LOG_CROSSING", 0.0)
     out = tmp_path / "run"
     code = main(["run", str(FULL), "--out", str(out), f"--samples={SEED_BLOCK}", f"--set=chunk_size={SEED_BLOCK}",
                  "--set=tolerances.mass.mass_slug={dist: normal, mean: 2.7, std: 1.0}"])  # fmt: skip

@@ -13,7 +13,7 @@ from tolerance.campaign.design import check_range, parse_variable
 from tolerance.campaign.widths import resolve
 from tolerance.cli import main
 from tolerance.parser import build_parser
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 from tolerance.specs.loading import SpecError, load
 from tolerance.specs.vehicle import VehicleConfig
 

@@ -14,7 +14,8 @@ from tolerance.models.batch import Batch, make_batch, roll_vehicles
 from tolerance.models.represented import EVERY_FIELD
 from tolerance.models.outcome import outcome_table
 from tolerance.physics.observe import RollResult
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
 
 from .test_campaign import write_campaign
 from .test_cli import HISTORY_COLUMNS, REF, one_json, run

@@ -16,7 +16,7 @@ from tolerance.cli import main
 from tolerance.gate import evaluate
 from tolerance.models import analytical, register, unregister
 from tolerance.specs.loading import SpecError
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 
 BASELINE = Path(__file__).resolve().parents[2] / "configs" / "baseline-tolerances.yaml"
 # The analytical screen: the fastest model, and the baseline's P ~ 3 % that the assertions rely on.

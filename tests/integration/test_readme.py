@@ -15,7 +15,7 @@ import yaml
 from tolerance.campaign.sampling import sample_columns
 from tolerance.campaign.tables import clopper_pearson, required_samples
 from tolerance.cli import build_parser, main
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 
 REPO = Path(__file__).resolve().parents[2]
 README = (REPO / "README.md").read_text()

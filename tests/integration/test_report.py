@@ -33,7 +33,8 @@ from tolerance.physics.classify import CLASSES
 from tolerance.report.paper_cases import CM0, CN0, trim_grid
 from tolerance.report.publish import png_bytes
 from tolerance.report.style import CLASS_COLORS, label, new_figure, pct, pct_range, quantity, significant, smallest_text_pt
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
 
 from .colour import VISIONS, ciede2000, closest_pair, difference, hex_rgb, lab
 

@@ -18,7 +18,8 @@ from tolerance.campaign import plan as plan_module
 from tolerance.campaign import runner, store
 from tolerance.campaign.phases import Phases, kernels
 from tolerance.cli import main
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
 from tolerance.specs.limits import memory_estimate
 
 from .test_campaign import assert_same_results, run, write_campaign

@@ -13,7 +13,8 @@ from tolerance.campaign import sequential as seq
 from tolerance.cli import main
 from tolerance.gate import evaluate, figure
 from tolerance.models import analytical, register, unregister
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
 from tolerance.specs.loading import SpecError
 
 from .test_campaign import assert_same_results, run, write_campaign

@@ -12,7 +12,8 @@ from tolerance.campaign import multifidelity as mf
 from tolerance.cli import main
 from tolerance.models import analytical, get_model, register, unregister
 from tolerance.models.batch import make_batch
-from tolerance.specs.campaign import SEED_BLOCK, load_campaign
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import SEED_BLOCK
 
 from .test_campaign import assert_same_results, run, write_campaign
 

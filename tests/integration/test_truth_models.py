@@ -17,7 +17,7 @@ from tolerance.campaign import truth as truth_phase
 from tolerance.cli import main
 from tolerance.models import register, unregister
 from tolerance.models.batch import make_batch
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 
 from .test_campaign import assert_same_results, frames, run
 from .test_external import FAKE, ROUNDING

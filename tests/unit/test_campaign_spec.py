@@ -15,15 +15,9 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 from scipy import stats
 
-from tolerance.specs.campaign import (
-    LOG_CROSSING,
-    SupportWarning,
-    SEED_BLOCK,
-    CampaignSpec,
-    Polar,
-    check_against_vehicle,
-    load_campaign,
-)
+from tolerance.models.campaigns import check_against_vehicle, load_campaign
+from tolerance.specs.campaign import SEED_BLOCK, CampaignSpec, Polar
+from tolerance.specs.support import LOG_CROSSING, SupportWarning
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 

@@ -11,8 +11,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tolerance.specs.campaign import CampaignSpec, load_campaign
-from tolerance.specs.distributions import Tolerance
+from tolerance.models.campaigns import load_campaign
+from tolerance.specs.campaign import CampaignSpec
+from tolerance.specs.tolerances import Tolerance
 from tolerance.specs.loading import SpecError, build, read_yaml
 from tolerance.specs.vehicle import VehicleConfig
 

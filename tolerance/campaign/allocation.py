@@ -29,7 +29,8 @@ import pandas as pd
 from tolerance.campaign.rare_event import importance_lockin
 from tolerance.campaign.weighted import Estimate, estimate
 from tolerance.campaign.widths import covers, log_density_ratio, scaled, width_values
-from tolerance.specs.campaign import CampaignSpec, check_against_vehicle
+from tolerance.models.campaigns import check_against_vehicle
+from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.limits import check_memory
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig

@@ -14,7 +14,8 @@ from tolerance.campaign.phases import compiled_count
 from tolerance.campaign.workers import end_with_parent
 from tolerance.models import compiles_alone, get_model, own_workers
 from tolerance.models.batch import make_batch, shared_flight
-from tolerance.specs.campaign import CampaignSpec, check_against_vehicle
+from tolerance.models.campaigns import check_against_vehicle
+from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.limits import check_memory
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from tolerance.specs.campaign import CampaignSpec
-from tolerance.specs.distributions import DISTRIBUTIONS
+from tolerance.specs.tolerances import DISTRIBUTIONS
 from tolerance.specs.loading import SpecError, build
 
 PREFIX = "tolerances."

@@ -22,8 +22,7 @@ from tolerance.physics.trim import (
     nonrolling_trim_beta,
     rolling_trim_tilted,
 )
-
-MAX_TRAJECTORIES = 512  # stored flight conditions of 512 trajectories at the default step: about 20 MB
+from tolerance.specs.fields import MAX_TRAJECTORIES
 
 
 def run(

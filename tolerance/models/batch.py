@@ -17,7 +17,7 @@ from tolerance.physics.aero import AeroTables
 from tolerance.physics.inertia import MAX_SMALL_TILT_RAD, offset_frame_inertia, tilt_angle, tilt_products
 from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphere
 from tolerance.physics.roll import RollVehicles, rotate_to_offset_frame
-from tolerance.models.fields import TRAJECTORY_FIELDS, check_per_vehicle, per_vehicle_fields  # noqa: F401 - also read from here
+from tolerance.specs.fields import TRAJECTORY_FIELDS, check_per_vehicle, per_vehicle_fields  # noqa: F401 - also read from here
 from tolerance.physics.trajectory import Earth, FlightConditions, PointMasses, integrate, point_masses
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import TENSOR_FIELDS, VehicleConfig, field_limits, numeric_fields, tensor_fault_of
@@ -119,7 +119,7 @@ def make_batch(
 def _check_values(config: VehicleConfig, overrides: Mapping[str, np.ndarray], columns: Mapping[str, np.ndarray], ids) -> None:
     """SpecError naming the first vehicle whose value leaves its field's range, or whose roll
     inertia reaches its pitch or yaw inertia (a tolerance may cross them with a negligible
-    probability: tolerance.specs.campaign.CROSSING_SIGMA)."""
+    probability: tolerance.specs.support.CROSSING_SIGMA)."""
 
     def refuse(bad: np.ndarray, what: Callable[[int], str]) -> None:
         i = int(np.argmax(bad))

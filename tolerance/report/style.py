@@ -21,7 +21,7 @@ from markupsafe import Markup, escape
 from matplotlib.text import Text
 
 from tolerance.physics.classify import CLASSES
-from tolerance.specs.distributions import Polar
+from tolerance.specs.tolerances import Polar
 from tolerance.specs.vehicle import Spec, field_info
 
 # Every text of a figure is at least "small" of this base (8.5 pt): 11.8 px at the report's

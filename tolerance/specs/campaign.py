@@ -3,51 +3,27 @@
 A campaign file names a vehicle config (relative to itself), optional `set` overrides of that
 vehicle, and tolerances keyed by the dotted path of the field they perturb (see
 tolerance.specs.distributions). Everything a user can get wrong is checked here, on the
-fields; `check_against_vehicle` checks the paths against the vehicle, and `load_campaign`
-reads both files and applies `--set` overrides.
+fields; tolerance.specs.support checks the paths and the tolerances' ranges against the
+vehicle, tolerance.specs.campaign_file reads the file, and tolerance.models.campaigns'
+`load_campaign` does both with the models' checks.
 """
 
 from __future__ import annotations
 
-import copy
-import math
 import re
-import warnings
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from tolerance.specs.distributions import (
-    Fixed,
-    LogNormal,
-    Normal,
-    Polar,
-    Rayleigh,
-    ScalarDist,
-    Tolerance,
-    TruncNormal,
-    Uniform,
-    holds_distributions,
-)
-from tolerance.specs.loading import (
-    Overrides,
-    SpecError,
-    build,
-    did_you_mean,
-    flatten,
-    override_pairs,
-    read_yaml,
-    set_path,
-)
+from tolerance.specs.distributions import Fixed, LogNormal, Normal, Rayleigh, ScalarDist, TruncNormal, Uniform
+from tolerance.specs.tolerances import Polar, Tolerance, holds_distributions
 from tolerance.specs.external import EXTERNAL_MODEL, ExternalModelSpec
-from tolerance.specs.vehicle import Name, Spec, VehicleConfig, field_limits, numeric_fields
+from tolerance.specs.vehicle import Name, Spec
 
 __all__ = [
     "SEED_BLOCK", "CampaignSpec", "Correlation", "Fixed", "Gate", "Importance", "LogNormal", "Normal", "Polar",
     "Models", "Rayleigh", "ScalarDist", "TableSpec", "Tolerance", "TruncNormal", "Uniform",
-    "check_against_vehicle", "is_campaign", "load_campaign", "resolve_campaign", "vehicle_file",
 ]  # fmt: skip
 
 # Samples are drawn in blocks of this many, block b from SeedSequence(seed).spawn child b:
@@ -109,7 +85,7 @@ class Correlation(Spec):
 class Models(Spec):
     """Which roll model runs on every sample (the screen) and at which fidelity the probability
     is reported (the truth, run on `truth_samples` of them; tolerance.campaign.multifidelity).
-    Names are those of the model registry (tolerance.models), checked by check_against_vehicle;
+    Names are those of the model registry (tolerance.models), checked by tolerance.models.campaigns.check_against_vehicle;
     `external` describes the simulation that the name `external` runs (docs/external-models.md),
     its `folder` relative to the campaign file (load_campaign makes it absolute)."""
 
@@ -387,221 +363,3 @@ holds_distributions(CampaignSpec)  # a distribution registered later is a tolera
 
 def _sampled_columns(tolerances: dict[str, Any]) -> tuple[str, ...]:
     return (SAMPLE_ID, *(column for key, dist in tolerances.items() for column in dist.columns(key)))
-
-
-def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
-    """Raise SpecError naming the campaign path when a model is not registered, or a `set` or
-    tolerance path is not a numeric field of `vehicle` or is a field that takes no per-vehicle value,
-    or one the answer's model does not represent (tolerance.models.represented.check_campaign).
-
-    Table and correlation paths refer to tolerances (checked by CampaignSpec), so they are
-    covered by the tolerance check.
-    """
-    from tolerance.models.fields import check_per_vehicle  # the rule of which fields take per-vehicle values
-    from tolerance.models.represented import check_campaign  # light: no model imported
-
-    _check_models(campaign)
-    fields = numeric_fields(vehicle)
-
-    def missing(where: str, path: str) -> SpecError:
-        hint = did_you_mean(path, list(fields))
-        return SpecError(f"`{where}`: `{path}` is not a numeric field of vehicle {vehicle.name!r}{hint}")
-
-    for path in campaign.set:
-        if path not in fields:
-            raise missing(f"set.{path}", path)
-    notes = []
-    for key, dist in campaign.tolerances.items():
-        for field, values in dist.field_distributions(key):
-            if field not in fields:
-                raise missing(f"tolerances.{key}", field)
-            try:
-                check_per_vehicle(vehicle, field)
-            except SpecError as exc:
-                raise SpecError(f"`tolerances.{key}`: {exc}") from None
-            if values is not None:
-                notes.append(_check_support(key, values, field_limits(vehicle, field)))
-    check_campaign(campaign, vehicle)  # no field its answer's model would leave out
-    notes = [note for note in notes if note] + _check_inertias(campaign, vehicle)
-    if notes:  # one warning, from one place: shown once however often the campaign is checked
-        warnings.warn("tolerances that can cross a constraint (probability per sample; a sample that does is "
-                      "refused when drawn): " + "; ".join(notes), SupportWarning, stacklevel=1)  # fmt: skip
-
-
-def _check_models(campaign: CampaignSpec) -> None:
-    """The screen and truth are registered models (the registry is imported only here)."""
-    from tolerance.models import model_names
-
-    names = model_names()
-    for field in ("screen", "truth"):
-        name = getattr(campaign.models, field)
-        if name is not None and name not in names:
-            hint = did_you_mean(name, names, n=1)
-            raise SpecError(f"`models.{field}`: unknown model {name!r}{hint}; choose one of: {', '.join(names)}")
-
-
-# A tolerance that can cross a field's constraint is accepted, with a warning that states the
-# probability, when that takes more than this many standard deviations (normal scores) of its
-# distributions; the samples that do cross are refused when the batch is made (make_batch).
-CROSSING_SIGMA = 8.0
-LOG_CROSSING = math.log(0.5 * math.erfc(CROSSING_SIGMA / math.sqrt(2.0)))  # ln P(Z > 8) = ln(6.2e-16)
-# Below this probability per sample a crossing goes unmentioned: a campaign of 10^12 samples
-# would draw one in fewer than 1 of 10^8 such campaigns (a sample that does is still refused).
-LOG_UNMENTIONED = math.log(1e-20)
-
-
-class SupportWarning(UserWarning):
-    """A tolerance can cross a constraint of its field, with a stated, negligible probability."""
-
-
-def _crossing(where: str, what: str, log_p: float, bound: bool = False) -> str | None:
-    """Refuse a constraint crossed with a probability above e^LOG_CROSSING; else, when it can be
-    crossed with a probability above e^LOG_UNMENTIONED, the note for the warning: what, and the
-    probability (or a bound on it)."""
-    if log_p <= LOG_UNMENTIONED:  # -inf too: never crossed
-        return None
-    exponent = log_p / math.log(10.0)
-    text = ("at most " if bound else "") + f"{10 ** (exponent - math.floor(exponent)):.1f}e{math.floor(exponent)}"
-    if log_p > LOG_CROSSING:
-        raise SpecError(
-            f"`{where}`: {what} with probability {text}, more than the {math.exp(LOG_CROSSING):.1g} "
-            f"({CROSSING_SIGMA:g} sigma) accepted; use a narrower tolerance, or a lognormal, truncnormal or uniform within the range"
-        )
-    return f"{what}: {text}"
-
-
-def _check_support(key: str, dist: Any, limits: tuple[float, bool, float, bool]) -> str | None:
-    """The values the distribution takes must satisfy the field's own constraints, but for a
-    share of at most e^LOG_CROSSING (then the note of `_crossing`)."""
-    low, low_in, high, high_in = limits
-    lo, lo_taken, hi, hi_taken = dist.support()
-    if lo < low or (lo == low and lo_taken and not low_in) or hi > high or (hi == high and hi_taken and not high_in):
-        allowed = f"{'[' if low_in else '('}{low}, {high}{']' if high_in else ')'}"
-        log_p = np.logaddexp(dist.log_beyond(low, above=False) if lo <= low else -math.inf,
-                             dist.log_beyond(high, above=True) if hi >= high else -math.inf)  # fmt: skip
-        return _crossing(f"tolerances.{key}", f"`{key}` ({dist.dist}) outside {allowed}", float(log_p))
-    return None
-
-
-def _check_inertias(campaign: CampaignSpec, vehicle: VehicleConfig) -> list[str]:
-    """I_x < I (and the yaw inertia) for every sampled vehicle (the MassProperties rule), but
-    for a share of at most e^LOG_CROSSING (then the notes of `_crossing`). The share is bounded
-    by P(I_x > c) + P(I < c) at the best c between the two (on a grid), whatever their
-    correlation."""
-    fields = numeric_fields(vehicle)
-    roll_path = "mass.roll_inertia_slug_ft2"
-
-    def dist_of(path: str) -> Any:
-        return campaign.tolerances.get(path) or Fixed(dist="fixed", value=fields[path])
-
-    roll, notes = dist_of(roll_path), []
-    for path in ("mass.pitch_inertia_slug_ft2", "mass.yaw_inertia_slug_ft2"):
-        lateral = dist_of(path) if path in fields else None
-        if lateral is None or roll.support()[2] < lateral.support()[0]:
-            continue
-        grid = np.linspace(fields[roll_path], fields[path], 2001)
-        log_p = np.logaddexp(roll.log_beyond(grid, above=True), lateral.log_beyond(grid, above=False)).min()
-        notes.append(_crossing("tolerances", f"I_x reaching `{path}` (Eq. 18 needs I > I_x)", float(log_p), bound=True))
-    return [note for note in notes if note]
-
-
-def _apply_override(data: dict[str, Any], path: str, value: Any) -> None:
-    """`--set` into the campaign; `tolerances.` and `set.` keys themselves contain dots."""
-    head, _, rest = path.partition(".")
-    if head not in ("tolerances", "set") or not rest:
-        set_path(data, path, value)
-        return
-    group = data.setdefault(head, {})
-    if not isinstance(group, dict):
-        raise SpecError(f"--set {path}: `{head}` is a value, not a group of fields")
-    if head == "set":
-        group[rest] = value
-        return
-    matches = [k for k in group if rest == k or rest.startswith(f"{k}.")]
-    key = max(matches, key=len) if matches else None
-    if key is None and not isinstance(value, dict):
-        raise SpecError(
-            f"--set {path}: no tolerance `{rest}` to change; to add one give the whole rule, "
-            f"e.g. --set 'tolerances.{rest}={{dist: normal, mean: 0, std: 1}}'"
-        )
-    if key is None or key == rest:
-        group[rest] = value
-    elif not isinstance(group[key], dict):
-        raise SpecError(f"--set {path}: tolerance `{key}` is a value, not a group of fields")
-    else:
-        set_path(group[key], rest[len(key) + 1 :], value)
-
-
-def _refuse_vehicle_fields(data: dict[str, Any], path: Path) -> None:
-    """A vehicle's section given at the top of a campaign (`--set asymmetry.cn0=...` on a
-    campaign command) is said as such, with the campaign's two ways to give it."""
-    for key in data:
-        if key not in CampaignSpec.model_fields and key in VehicleConfig.model_fields:
-            field, value = next(iter(flatten(data[key], key).items()))
-            shown = f"{field}={value}" if isinstance(value, (int, float)) else f"{field}=VALUE"
-            raise SpecError(
-                f"invalid campaign {path}: `{field}` is a field of the vehicle, not of the campaign: in a campaign, give it "
-                f"one value with `set.{field}` (--set set.{shown}) or a distribution with `tolerances.{field}`"
-            )
-
-
-def is_campaign(data: dict[str, Any]) -> bool:
-    """Whether a config file's contents are a campaign: it names its vehicle file or has
-    tolerances, fields a vehicle config does not have."""
-    return "vehicle" in data or "tolerances" in data
-
-
-def vehicle_file(path: str | Path, campaign: CampaignSpec) -> Path:
-    """The vehicle config file of the campaign read from `path` (`vehicle` is relative to it)."""
-    vehicle_path = Path(campaign.vehicle).expanduser()
-    return vehicle_path if vehicle_path.is_absolute() else Path(path).parent / vehicle_path
-
-
-def _external_folder_resolved(path: Path, campaign: CampaignSpec) -> CampaignSpec:
-    """The campaign with models.external's folder made absolute from the campaign file's."""
-    external = campaign.models.external
-    if external is None:
-        return campaign
-    models = campaign.models.model_copy(update={"external": external.located(path.parent)})
-    return campaign.model_copy(update={"models": models})
-
-
-def load_campaign(path: str | Path, overrides: Overrides | None = ()) -> tuple[CampaignSpec, VehicleConfig]:
-    """Read a campaign file and its vehicle; apply `--set` overrides, then the campaign's `set`.
-
-    Parameters
-    ----------
-    path : campaign YAML file.
-    overrides : 'dotted.path=value' strings into the campaign, e.g. 'samples=1000',
-        'tolerances.asymmetry.cn0.std=0.0002', 'set.entry.roll_rate_rad_s=13', or a mapping
-        {dotted path: value} (tolerance.specs.loading.override_pairs).
-
-    Returns
-    -------
-    (campaign, vehicle) : the vehicle with the campaign's `set` applied, checked against the
-        campaign by `check_against_vehicle`, and the run's memory estimate against the machine
-        (tolerance.specs.limits). Raises SpecError naming the field otherwise.
-    """
-    return resolve_campaign(read_yaml(path), Path(path), overrides)
-
-
-def resolve_campaign(data: dict[str, Any], path: Path, overrides: Overrides | None = ()) -> tuple[CampaignSpec, VehicleConfig]:
-    """load_campaign of a campaign's contents `data` (not changed) as if read from `path`: its
-    `vehicle` and models.external's folder are relative to path's folder, and messages name it."""
-    data = copy.deepcopy(data)
-    for path_value in override_pairs(overrides):
-        _apply_override(data, *path_value)
-    _refuse_vehicle_fields(data, path)
-    campaign = _external_folder_resolved(path, build(CampaignSpec, data, f"campaign {path}"))
-    from tolerance.specs.limits import check_memory  # it imports this module
-
-    vehicle_path = vehicle_file(path, campaign)
-    base = build(VehicleConfig, read_yaml(vehicle_path), f"vehicle config {vehicle_path}")
-    check_against_vehicle(campaign, base)
-    # Applied to the full dump so that fields left at their defaults in the file can be set too.
-    values = base.model_dump()
-    for field, value in campaign.set.items():
-        set_path(values, field, value)
-    vehicle = build(VehicleConfig, values, f"vehicle config {vehicle_path} with the campaign's `set`")
-    check_memory(campaign, vehicle)
-    return campaign, vehicle

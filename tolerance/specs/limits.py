@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 
 from tolerance.specs.campaign import CampaignSpec
+from tolerance.specs.fields import MAX_TRAJECTORIES, TRAJECTORY_FIELDS
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 
@@ -75,17 +76,13 @@ def memory_estimate(
     """Bytes the run needs at its peak, by phase: `chunks` (all `jobs` workers at once),
     `truth`, `aggregation`, and `peak` (the largest), with the numbers they come from.
     top_altitude_ft : the highest entry altitude a vehicle can have (default: the vehicle's)."""
-    from tolerance.models.fields import TRAJECTORY_FIELDS
-
     samples_per_trajectory, trajectory = _trajectory_bytes(vehicle, top_altitude_ft)
     held = held_runs(campaign)
     # importance sampling runs a level (or a piece of the final runs) at once, in one process
     chunk = min(campaign.chunk_size, campaign.samples) if campaign.method == "monte_carlo" else campaign.importance.runs_per_level
     per_vehicle_trajectory = any(f.startswith(TRAJECTORY_FIELDS) for f in campaign.perturbed_fields)
     trajectories = 1
-    if per_vehicle_trajectory:  # the analytical model's numba kernels imported only then
-        from tolerance.models.analytical import MAX_TRAJECTORIES
-
+    if per_vehicle_trajectory:
         trajectories = min(chunk, MAX_TRAJECTORIES)
     worker = WORKER_BASE_BYTES + trajectories * trajectory + chunk * VEHICLE_BYTES
     truth_runs = campaign.models.truth_budget if campaign.models.truth_model else 0

@@ -1,6 +1,7 @@
 """Which fields of a vehicle a batch takes per vehicle, and which its trajectory depends on:
-rules on dotted paths alone (no arrays, no physics), so that checking a campaign against its
-vehicle (tolerance.specs.campaign) imports no numerics."""
+rules on dotted paths alone (no arrays, no physics), read by the models' batches
+(tolerance.models.batch), the check of a campaign against its vehicle and the memory estimate
+(tolerance.specs.limits), so that those import no numerics."""
 
 from __future__ import annotations
 
@@ -11,6 +12,10 @@ from tolerance.specs.vehicle import VehicleConfig, numeric_fields
 # them share one row of FlightConditions (its trajectory and coefficient histories).
 TRAJECTORY_FIELDS = ("mass.mass_slug", "mass.reference_area_ft2", "entry.velocity_ft_s",
                      "entry.flight_path_angle_deg", "entry.altitude_ft", "aero.", "atmosphere.", "earth.")  # fmt: skip
+
+# Stored flight conditions the analytical model holds at once (about 20 MB at the default step):
+# a batch of more trajectory groups flies in pieces of this many (tolerance.models.analytical).
+MAX_TRAJECTORIES = 512
 
 # Groups whose numeric fields the models read per vehicle; the others (numerics, classifier,
 # earth) and the Mach nodes of the aero table are read from the base config, for the whole batch.
