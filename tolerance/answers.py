@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     from tolerance.campaign.allocation import Allocation
     from tolerance.campaign.sensitivity import Sensitivity
 
-__all__ = ["AllocationResult", "SensitivityResult", "allocate", "sensitivity"]
+__all__ = ["AllocationResult", "SensitivityResult", "allocate", "json_ready", "sensitivity"]
 
 
 @dataclass(frozen=True)
@@ -27,7 +27,7 @@ class AllocationResult:
     model: str
     campaign: str
     out: Path | None
-    truth: dict | None = None  # the truth's answer (tolerance.campaign.confirm.allocate_at_truth), with its spec and paths
+    truth: dict | None = None  # the truth's answer (tolerance.confirm.allocate_at_truth), with its spec and paths
 
     @property
     def scale(self) -> float:
@@ -47,7 +47,7 @@ class AllocationResult:
                 "out": None if self.out is None else str(self.out), "traced_with": self.model}  # fmt: skip
         if self.truth is None:
             return payload
-        from tolerance.campaign.confirm import truth_answer
+        from tolerance.confirm import truth_answer
 
         return truth_answer(payload, self.truth["spec"], f.paths, self.truth)
 
@@ -56,9 +56,8 @@ def allocate(campaign: Campaign, target: float, confidence: float = 0.95, scale:
              model: str | None = None, out: str | Path | None = None, jobs: int = 1) -> AllocationResult:  # fmt: skip
     """Campaign.allocate."""
     from tolerance.campaign.allocation import allocate as allocation
-    from tolerance.campaign.confirm import allocate_at_truth, answers_at_truth
+    from tolerance.confirm import allocate_at_truth, answers_at_truth
     from tolerance.campaign.widths import default_paths
-    from tolerance.api import json_ready
     from tolerance.report.publish import check_target
 
     target_dir = check_target(Path(out)) if out is not None else None
@@ -92,7 +91,7 @@ class SensitivityResult:
     model: str
     campaign: str
     out: Path | None
-    truth: dict | None = None  # the recommended halving at the truth's fidelity (tolerance.campaign.confirm.halving_at_truth)
+    truth: dict | None = None  # the recommended halving at the truth's fidelity (tolerance.confirm.halving_at_truth)
 
     @property
     def indices(self) -> pd.DataFrame:
@@ -121,9 +120,8 @@ def sensitivity(campaign: Campaign, base_samples: int = 32768, model: str | None
                 out: str | Path | None = None, jobs: int = 1) -> SensitivityResult:  # fmt: skip
     """Campaign.sensitivity; with `out`, the figure of the indices written there; the truth's
     run of the recommended halving in runs/<campaign>-sensitivity-truth (beside `out` when given)."""
-    from tolerance.campaign.confirm import answers_at_truth, halving_at_truth
+    from tolerance.confirm import answers_at_truth, halving_at_truth
     from tolerance.campaign.sensitivity import sensitivity as analysis
-    from tolerance.api import json_ready
     from tolerance.report.publish import check_target
 
     target_dir = check_target(Path(out)) if out is not None else None
@@ -140,3 +138,16 @@ def sensitivity(campaign: Campaign, base_samples: int = 32768, model: str | None
 
         publish(target_dir, {"sensitivity.png": png_bytes(sobol_indices(result.indices))}, json_ready(result.as_dict()))
     return result
+
+
+def json_ready(value):
+    """Nested dicts and lists with NaN and inf as None (JSON has neither)."""
+    import math
+
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):  # numpy's floating types are floats too
+        return None
+    return value

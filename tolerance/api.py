@@ -24,7 +24,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tolerance.answers import AllocationResult, SensitivityResult, allocate, sensitivity
+from tolerance.answers import AllocationResult, SensitivityResult, allocate, json_ready, sensitivity
 from tolerance.design import design_study as design
 from tolerance.models.registry import DEFAULT_MODEL
 from tolerance.specs.errors import SpecError
@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from tolerance.specs.loading import Overrides
     from tolerance.specs.vehicle import VehicleConfig
 
-__all__ = ["Campaign", "Run", "Simulation", "allocate", "critical", "design", "open_run", "report", "sensitivity",
+__all__ = ["Campaign", "Run", "Simulation", "allocate", "critical", "design", "json_ready", "open_run", "report", "sensitivity",
            "simulate", "verdict", "vehicle"]
 
 def vehicle(config: str | Path | VehicleConfig, overrides: Overrides | None = None) -> VehicleConfig:
@@ -307,16 +307,3 @@ def critical(config: str | Path | VehicleConfig, plane: str, model: str = DEFAUL
     check_vehicle_memory(chosen, GRID)
     check_vehicle(get_model(model), chosen)  # no field the model would leave out
     return critical_asymmetry(chosen, plane, evaluator(model, chosen))
-
-
-def json_ready(value):
-    """Nested dicts and lists with NaN and inf as None (JSON has neither)."""
-    import math
-
-    if isinstance(value, dict):
-        return {k: json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_ready(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):  # numpy's floating types are floats too
-        return None
-    return value

@@ -113,7 +113,7 @@ def run_lines(manifest: dict, out: Path, startup_s: float | None = None) -> list
 
 def allocation_lines(result) -> list[str]:
     """`allocate`: every figure with its model, the truth's answer first when confirmed at it."""
-    from tolerance.campaign.confirm import allocation_lines as lines
+    from tolerance.confirm import allocation_lines as lines
 
     return lines(result.as_dict(), result.found.curve[result.found.curve["traced"]], result.found.paths)
 
@@ -137,7 +137,7 @@ def sensitivity_lines(result, payload: dict) -> list[str]:
         lines += [f"  {path}", f"    margin    {indices(t, 'lockin_margin')}", f"    lock-in   {indices(t, 'lockin')}",
                   f"    halved:   P = {t['p_if_halved']:.3g} ({t['p_if_halved_bounds'][0]:.3g} .. {t['p_if_halved_bounds'][1]:.3g}{few})"]  # fmt: skip
     if result.truth:
-        from tolerance.campaign.confirm import halving_line
+        from tolerance.confirm import halving_line
 
         lines.append(halving_line(payload, result.model))
     lines.append(f"  {found.runs:,} {result.model} runs" + (f"; figure -> {result.out}" if result.out else ""))

@@ -16,7 +16,7 @@ import psutil
 import pyarrow.parquet as pq
 import pytest
 
-from tolerance.campaign import runner, store
+from tolerance.campaign import backends, store
 from tolerance.cli import main
 from tolerance.models import outcome, register, unregister
 from tolerance.models.analytical import AnalyticalModel
@@ -210,7 +210,7 @@ def test_dask_no_workers_then_lost_scheduler_then_resume(tmp_path, monkeypatch):
     pytest.importorskip("dask.distributed")
     path = write_campaign(tmp_path, samples=12 * SEED_BLOCK)
     out = tmp_path / "run"
-    monkeypatch.setattr(runner, "DASK_WAIT_S", 1)
+    monkeypatch.setattr(backends, "DASK_WAIT_S", 1)
     empty, address = _cluster(tmp_path, 0)
     try:
         code, err = _main_err(["run", str(path), "--out", str(out), "--backend", "dask", "--scheduler", address])

@@ -26,7 +26,8 @@ from tolerance.campaign import store
 from tolerance.campaign.extremes import top_altitude_ft
 from tolerance.campaign.phases import Phases, kernels
 from tolerance.campaign.preflight import preflight, warm_up
-from tolerance.campaign.runner import TRUTH_PIECE, check_scheduler, run_truth, screen_frame
+from tolerance.campaign.backends import check_scheduler
+from tolerance.campaign.runner import TRUTH_PIECE, run_truth, screen_frame
 from tolerance.specs.budget import budget_note
 from tolerance.campaign.sampling import SEED_BLOCK, chunk_ranges, sample_columns
 from tolerance.campaign.tables import probability_tables

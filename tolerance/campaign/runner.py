@@ -12,9 +12,7 @@ aggregation, the truth runs) is timed for the manifest and shown on a terminal
 
 from __future__ import annotations
 
-import logging
 import os
-import re
 import resource
 import sys
 import time
@@ -24,11 +22,12 @@ from pathlib import Path
 import numba
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed, parallel_config
+from joblib import Parallel, delayed
 from tqdm import tqdm
 
 from tolerance.models.batch import make_batch, shared_flight
 from tolerance.campaign import integrity, store
+from tolerance.campaign.backends import backend_config, check_scheduler
 from tolerance.campaign.rare_event import importance_lockin
 from tolerance.campaign.rounds import run_rounds
 from tolerance.campaign.sampling import chunk_ranges, sample_columns
@@ -37,7 +36,6 @@ from tolerance.campaign.multifidelity import effective_sample_size
 from tolerance.campaign.phases import Phases, kernels
 from tolerance.campaign.preflight import check_dir, preflight, warm_up
 from tolerance.campaign.tables import probability_tables
-from tolerance.campaign.workers import loky_config
 from tolerance.models import RollModel, get_model, own_workers, sample_outcomes
 from tolerance.models.represented import blind_screen
 from tolerance.models.outcome import check_finite
@@ -46,9 +44,6 @@ from tolerance.specs.budget import budget_note
 from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
-
-DASK_WAIT_S = 10  # for the scheduler to answer, and for its first worker
-
 
 def screen_frame(campaign: CampaignSpec, vehicle: VehicleConfig, start: int, stop: int,
                  flight: FlightConditions | None) -> tuple[pd.DataFrame, float, float]:  # fmt: skip
@@ -89,51 +84,6 @@ def run_truth(model: RollModel, vehicle: VehicleConfig, columns: dict[str, np.nd
     numba.set_num_threads(threads)
     fields = {f: values for f, values in columns.items() if f != SAMPLE_ID}
     return sample_outcomes(model, make_batch(vehicle, fields), flight, columns[SAMPLE_ID])
-
-
-# A Dask scheduler's address: [protocol://]host:port, the host a name, an IPv4 or a bracketed IPv6 address.
-SCHEDULER = re.compile(r"(?:(?:tcp|tls|ws|wss|ucx)://)?(?:[A-Za-z0-9](?:[A-Za-z0-9.-]*[A-Za-z0-9])?|\[[0-9A-Fa-f:.]+\]):(\d{1,5})")
-
-
-def check_scheduler(backend: str, scheduler: str | None) -> None:
-    """SpecError unless --backend dask has a --scheduler address Dask can connect to."""
-    if backend != "dask":
-        return
-    if not scheduler:
-        raise SpecError("--backend dask needs --scheduler ADDRESS (e.g. tcp://127.0.0.1:8786)")
-    match = SCHEDULER.fullmatch(scheduler)
-    if match is None or not 0 < int(match[1]) < 65536:
-        raise SpecError(f"--scheduler {scheduler[:200]!r} is not a scheduler address: give [tcp://]HOST:PORT, e.g. "
-                        "tcp://127.0.0.1:8786 (an IPv6 host in brackets, [::1]:8786)")  # fmt: skip
-
-
-def _backend(backend: str, scheduler: str | None):
-    if backend == "dask":
-        check_scheduler(backend, scheduler)
-        try:
-            from dask.distributed import Client
-        except ImportError:
-            raise SpecError("--backend dask needs dask.distributed: pip install 'tolerance[dask]'") from None
-        # A lost scheduler is reported once, by the CLI, not also as the tracebacks the client and
-        # its event loop log.
-        for name in ("distributed.client", "tornado.application"):
-            logging.getLogger(name).setLevel(logging.CRITICAL)
-        try:
-            client = Client(scheduler, timeout=f"{DASK_WAIT_S}s")
-        except (OSError, ValueError) as exc:
-            raise SpecError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-        try:
-            client.wait_for_workers(1, timeout=DASK_WAIT_S)
-        except TimeoutError:
-            client.close()
-            raise SpecError(
-                f"--scheduler {scheduler} has no workers (waited {DASK_WAIT_S} s): start some (`dask worker "
-                f"{scheduler}`), then run again with --resume"
-            ) from None
-        return client, parallel_config(backend="dask")
-    if backend != "loky":
-        raise SpecError(f"--backend must be loky or dask, got {backend!r}")
-    return None, loky_config()
 
 
 def run_campaign(
@@ -239,7 +189,7 @@ def _run(campaign, vehicle, run_dir: Path, manifest: dict, how: Execution) -> di
     flight = shared_flight(vehicle, campaign.perturbed_fields)
     jobs, backend, phases = how.jobs, how.backend, how.phases
     threads = numba.config.NUMBA_NUM_THREADS if jobs == 1 else max(1, (os.cpu_count() or 1) // jobs)
-    client, config = _backend(backend, how.scheduler)
+    client, config = backend_config(backend, how.scheduler)
     # A screen with workers of its own (JSBSim, an external command) runs the chunks here, one by one.
     own = own_workers(get_model(campaign.models.screen, campaign.models.external))
     chunk_jobs = 1 if own else jobs if backend == "loky" else -1

@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 
 from tolerance.models.batch import Batch, flight_conditions, mostly_distinct, point_masses_of, roll_vehicles
-from tolerance.models.represented import DECLARED
+from tolerance.models.declared import DECLARED
 from tolerance.models.outcome import outcome_table
 from tolerance.physics.observe import RollResult
 from tolerance.physics.roll import RollVehicles, integrate_roll, integrate_roll_fused

@@ -24,7 +24,7 @@ from tolerance.models.batch import (
     flight_conditions,
     make_batch,
 )
-from tolerance.models.represented import EVERY_FIELD
+from tolerance.models.declared import EVERY_FIELD
 from tolerance.models.outcome import outcome_table
 from tolerance.physics import sixdof as six
 from tolerance.physics.aero import AeroTables

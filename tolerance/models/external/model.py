@@ -22,7 +22,7 @@ import pandas as pd
 
 from tolerance.models import sixdof
 from tolerance.models.batch import Batch, flight_conditions
-from tolerance.models.represented import EVERY_FIELD
+from tolerance.models.declared import EVERY_FIELD
 from tolerance.models.external.protocol import OUTCOME_FIGURES, read_output, write_input
 from tolerance.models.outcome import outcome_table
 from tolerance.models.recorded import critical_rate, observe_history, result

@@ -17,7 +17,7 @@ from joblib import Parallel, delayed
 
 from tolerance.models import sixdof
 from tolerance.models.batch import Batch, flight_conditions
-from tolerance.models.represented import EVERY_FIELD
+from tolerance.models.declared import EVERY_FIELD
 from tolerance.models.jsbsim.aircraft import aircraft_xml
 from tolerance.models.jsbsim.flight import STEP_S, fly, initial_conditions
 from tolerance.models.outcome import outcome_table
