@@ -9,9 +9,9 @@ import yaml
 
 from tolerance.campaign import store
 from tolerance.cli import main
-from tolerance.models.batch import per_vehicle_fields
 from tolerance.models.campaigns import load_campaign
 from tolerance.specs.campaign import SEED_BLOCK
+from tolerance.specs.fields import per_vehicle_fields
 from tolerance.specs.limits import GIB, available_memory_bytes, memory_estimate
 from tolerance.specs.loading import SpecError
 

@@ -30,8 +30,8 @@ from hypothesis import strategies as st
 
 from tolerance.campaign import store
 from tolerance.cli import main
-from tolerance.models.batch import per_vehicle_fields
 from tolerance.specs.campaign import CampaignSpec
+from tolerance.specs.fields import per_vehicle_fields
 from tolerance.specs.vehicle import VehicleConfig
 
 from ..conftest import CONFIGS, REFERENCE

@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 
 from tolerance.campaign.tables import clopper_pearson
-from tolerance.models.batch import check_per_vehicle
 from tolerance.models.campaigns import check_against_vehicle
 from tolerance.specs.campaign import CampaignSpec
+from tolerance.specs.fields import check_per_vehicle
 from tolerance.specs.loading import SpecError, build, get_path, set_path
 from tolerance.specs.vehicle import VehicleConfig, field_limits
 

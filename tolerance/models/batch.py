@@ -17,7 +17,7 @@ from tolerance.physics.aero import AeroTables
 from tolerance.physics.inertia import MAX_SMALL_TILT_RAD, offset_frame_inertia, tilt_angle, tilt_products
 from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphere
 from tolerance.physics.roll import RollVehicles, rotate_to_offset_frame
-from tolerance.specs.fields import TRAJECTORY_FIELDS, check_per_vehicle, per_vehicle_fields  # noqa: F401 - also read from here
+from tolerance.specs.fields import check_per_vehicle, moves_trajectory, shares_trajectory
 from tolerance.physics.trajectory import Earth, FlightConditions, PointMasses, integrate, point_masses
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import TENSOR_FIELDS, VehicleConfig, field_limits, numeric_fields, tensor_fault_of
@@ -36,7 +36,7 @@ FUSED_BELOW = 16
 def _drives_point_mass(path: str) -> bool:
     """A field the point-mass integration itself uses: all but the aero slopes, which only
     enter the coefficient histories along the trajectory."""
-    return path.startswith(TRAJECTORY_FIELDS) and (not path.startswith("aero.") or path.endswith(".ca"))
+    return moves_trajectory(path) and (not path.startswith("aero.") or path.endswith(".ca"))
 
 
 @dataclass(frozen=True)
@@ -65,7 +65,7 @@ class Batch:
     @cached_property
     def trajectory_groups(self) -> tuple[np.ndarray, np.ndarray]:
         """Groups of vehicles with the same flight conditions (the rows of FlightConditions)."""
-        return self._groups(lambda p: p.startswith(TRAJECTORY_FIELDS))
+        return self._groups(moves_trajectory)
 
     @cached_property
     def point_mass_groups(self) -> tuple[np.ndarray, np.ndarray]:
@@ -76,7 +76,7 @@ class Batch:
     def on_base_trajectory(self) -> bool:
         """Every vehicle flies the base config's trajectory (no trajectory field differs from it)."""
         base = numeric_fields(self.config)
-        return all(np.all(v == base[p]) for p, v in self.columns.items() if p.startswith(TRAJECTORY_FIELDS))
+        return all(np.all(v == base[p]) for p, v in self.columns.items() if moves_trajectory(p))
 
     def take(self, index: np.ndarray) -> Batch:
         return Batch(self.config, {k: v[index] for k, v in self.columns.items()})
@@ -90,7 +90,7 @@ def mostly_distinct(batch: Batch) -> bool:
     def too_many(count: int) -> bool:
         return count * FUSED_BELOW > batch.n
 
-    columns = (v for path, v in batch.columns.items() if path.startswith(TRAJECTORY_FIELDS))
+    columns = (v for path, v in batch.columns.items() if moves_trajectory(path))
     return any(too_many(np.unique(v).size) for v in columns) or too_many(batch.trajectory_groups[0].size)
 
 
@@ -228,7 +228,7 @@ def shared_flight(config: VehicleConfig, perturbed: Iterable[str]) -> FlightCond
     """The flight conditions that every vehicle of a campaign shares when none of its perturbed
     fields changes a trajectory, else None. A campaign computes them once and hands them to
     its models, for its chunks as for its first calls (then the same kernels)."""
-    if any(f.startswith(TRAJECTORY_FIELDS) for f in perturbed):
+    if not shares_trajectory(perturbed):
         return None
     return flight_conditions(make_batch(config))
 

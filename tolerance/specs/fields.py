@@ -5,6 +5,8 @@ rules on dotted paths alone (no arrays, no physics), read by the models' batches
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from tolerance.specs.errors import SpecError
 from tolerance.specs.vehicle import VehicleConfig, numeric_fields
 
@@ -12,6 +14,18 @@ from tolerance.specs.vehicle import VehicleConfig, numeric_fields
 # them share one row of FlightConditions (its trajectory and coefficient histories).
 TRAJECTORY_FIELDS = ("mass.mass_slug", "mass.reference_area_ft2", "entry.velocity_ft_s",
                      "entry.flight_path_angle_deg", "entry.altitude_ft", "aero.", "atmosphere.", "earth.")  # fmt: skip
+
+
+def moves_trajectory(path: str) -> bool:
+    """Whether a per-vehicle value of field `path` gives the vehicle flight conditions of its own."""
+    return path.startswith(TRAJECTORY_FIELDS)
+
+
+def shares_trajectory(perturbed: Iterable[str]) -> bool:
+    """Whether every vehicle of a campaign that perturbs the fields `perturbed` flies one
+    trajectory (the base config's): the one rule the runner (tolerance.models.batch.shared_flight)
+    and the memory estimate (tolerance.specs.limits) read."""
+    return not any(moves_trajectory(path) for path in perturbed)
 
 # Stored flight conditions the analytical model holds at once (about 20 MB at the default step):
 # a batch of more trajectory groups flies in pieces of this many (tolerance.models.analytical).

@@ -27,7 +27,7 @@ from __future__ import annotations
 import os
 
 from tolerance.specs.campaign import CampaignSpec
-from tolerance.specs.fields import MAX_TRAJECTORIES, TRAJECTORY_FIELDS
+from tolerance.specs.fields import MAX_TRAJECTORIES, shares_trajectory
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 
@@ -80,7 +80,7 @@ def memory_estimate(
     held = held_runs(campaign)
     # importance sampling runs a level (or a piece of the final runs) at once, in one process
     chunk = min(campaign.chunk_size, campaign.samples) if campaign.method == "monte_carlo" else campaign.importance.runs_per_level
-    per_vehicle_trajectory = any(f.startswith(TRAJECTORY_FIELDS) for f in campaign.perturbed_fields)
+    per_vehicle_trajectory = not shares_trajectory(campaign.perturbed_fields)
     trajectories = 1
     if per_vehicle_trajectory:
         trajectories = min(chunk, MAX_TRAJECTORIES)
