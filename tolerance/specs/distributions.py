@@ -36,8 +36,12 @@ ENDS = np.array([U_MIN, U_MAX])
 class Distribution(Spec):
     """What every tolerance rule owns: the vehicle fields it perturbs and the columns it adds,
     its dimensions in the campaign's uniform design and in the importance sampler's
-    standard-normal space, the draw from its uniforms, and its width. A new rule is a subclass
-    with a `dist` literal and `register_distribution(cls)`; nothing else changes."""
+    standard-normal space, the draw from its uniforms, and its width. A new scalar distribution
+    is a Scalar subclass with a `dist` literal, given to tolerance.specs.tolerances.register_distribution;
+    nothing else changes."""
+
+    correlatable: ClassVar[bool] = True  # takes part in the Gaussian copula (one uniform dimension)
+    varies: ClassVar[bool] = True  # draws more than one value: a sample, not a constant
 
     def fields(self, key: str) -> tuple[str, ...]:
         """The vehicle fields the rule `key` perturbs."""
@@ -58,9 +62,6 @@ class Distribution(Spec):
     def binned_column(self, key: str) -> str:
         """The sampled column a table path `key` bins."""
         return key
-
-    correlatable: ClassVar[bool] = True  # takes part in the Gaussian copula (one uniform dimension)
-    varies: ClassVar[bool] = True  # draws more than one value: a sample, not a constant
 
 
 class Scalar(Distribution):

@@ -28,6 +28,7 @@ class Polar(Distribution):
     """
 
     dist: Literal["polar"]
+    correlatable: ClassVar[bool] = False  # two dimensions, drawn independently
     radius: ScalarDist = Field(description="magnitude, in the unit of the fields (>= 0); usually rayleigh")
     angle: ScalarDist = Field(default_factory=full_turn, description="rad; default uniform on [0, 2 pi)")
 
@@ -83,8 +84,6 @@ class Polar(Distribution):
         turn = 2 * math.pi
         angle_u = np.mod(np.arctan2(z[:, 1], z[:, 0]) - self.angle.low, turn) / turn
         return np.column_stack([radius_u, angle_u])
-
-    correlatable: ClassVar[bool] = False
 
     def columns(self, key: str) -> tuple[str, ...]:
         return self.fields(key) + self.info_columns(key)
