@@ -15,7 +15,7 @@ import pandas as pd
 import pytest
 
 from tolerance.campaign import plan as plan_module
-from tolerance.campaign import runner, store
+from tolerance.campaign import monte_carlo_run, runner, store
 from tolerance.campaign.phases import Phases, kernels
 from tolerance.cli import main
 from tolerance.models.campaigns import load_campaign
@@ -106,7 +106,7 @@ def test_dry_run_refuses_what_the_run_refuses_and_sees_a_resume(tmp_path, capsys
 def test_importance_dry_run(tmp_path, capsys):
     path = write_campaign(tmp_path, method="importance", importance={"runs_per_level": 512, "max_levels": 2, "final_runs": 8192})
     plan = dry_run(capsys, path, "--out", str(tmp_path / "never"))
-    assert plan["chunks"] == 0 and plan["importance_model"] == "analytical" and plan["estimated_seconds"] > 0
+    assert plan["chunks"] == 0 and plan["sampled_model"] == "analytical" and plan["estimated_seconds"] > 0
     assert not (tmp_path / "never").exists()
 
 
@@ -153,7 +153,7 @@ def test_a_resume_counts_only_what_it_computed(tmp_path, monkeypatch):
         raise KeyboardInterrupt
 
     with monkeypatch.context() as patch:
-        patch.setattr(runner, "probability_tables", stop)
+        patch.setattr(monte_carlo_run, "probability_tables", stop)
         with pytest.raises(KeyboardInterrupt):
             run(path, out)
     assert len(list((out / "chunks").glob("*.parquet"))) == 3
@@ -171,8 +171,8 @@ def test_a_complete_run_of_the_same_config_does_nothing_and_prints_its_answer(tm
     assert main(["run", str(path), "--out", str(out)]) == 0
     before = files(out)
     answer = capsys.readouterr().out
-    for name in ("warm_up", "_run", "probability_tables", "_truth_check"):
-        monkeypatch.setattr(runner, name, lambda *a, **k: pytest.fail("a complete run was worked on"))
+    for module, name in ((runner, "warm_up"), (monte_carlo_run, "run"), (monte_carlo_run, "probability_tables"), (monte_carlo_run, "_truth_check")):
+        monkeypatch.setattr(module, name, lambda *a, **k: pytest.fail("a complete run was worked on"))
     for resume in (["--resume"], []):  # the README's first command run again, as it is
         assert main(["run", str(path), "--out", str(out), *resume]) == 0
         text = capsys.readouterr().out

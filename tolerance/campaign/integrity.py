@@ -27,6 +27,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from tolerance.campaign import store
+from tolerance.campaign.designs import design_of
 from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.loading import SpecError
@@ -160,11 +161,10 @@ def _check_blocks(manifest: dict, campaign: CampaignSpec, where: Path) -> None:
     lock, truth = manifest.get("lockin"), manifest.get("truth_lockin", "absent")
     if not isinstance(lock, dict):
         raise SpecError(f"{where} has no `lockin` block (a mapping) though it says complete: the manifest is damaged; run again")
-    importance = campaign.method == "importance"
-    if (lock.get("method") == "importance") != importance:
+    if lock.get("method") != campaign.method:
         raise SpecError(f"{where}: lockin.method {lock.get('method')!r} is not what the campaign ran ({campaign.method}); damaged")
-    model = campaign.models.truth_model
-    if importance or model is None:
+    model = design_of(campaign).truth_model(campaign)
+    if model is None:
         if truth not in (None, "absent"):
             raise SpecError(f"{where} has a truth_lockin block but the campaign ran no truth runs: the manifest is damaged")
         return
@@ -183,7 +183,7 @@ def _check_tables(tables: pd.DataFrame, manifest: dict, campaign: CampaignSpec, 
     if missing:
         raise SpecError(f"{path} lacks the columns {missing}: it was made by another version of tolerance")
     check_bounds(tables, path)
-    if campaign.method == "importance":
+    if not design_of(campaign).chunked:  # no screen over the samples (importance sampling)
         return
     screen = tables[(tables["table"] == "overall") & (tables["model"] == campaign.models.screen)]
     if len(screen) != 1 or int(screen["n"].iloc[0]) != campaign.samples:

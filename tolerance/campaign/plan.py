@@ -27,6 +27,7 @@ from tolerance.campaign.extremes import top_altitude_ft
 from tolerance.campaign.phases import Phases, kernels
 from tolerance.campaign.preflight import preflight, warm_up
 from tolerance.campaign.backends import check_scheduler
+from tolerance.campaign.designs import design_of, get_design
 from tolerance.campaign.runner import TRUTH_PIECE, run_truth, screen_frame
 from tolerance.specs.budget import budget_note
 from tolerance.campaign.sampling import SEED_BLOCK, chunk_ranges, sample_columns
@@ -51,17 +52,17 @@ def run_plan(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, jobs
     run_dir = Path(run_dir)
     digest, finished = preflight(campaign, vehicle, run_dir, jobs, resume)
     check_scheduler(backend, scheduler)
-    importance = campaign.method == "importance"
-    ranges = [] if importance else chunk_ranges(campaign)
-    done = [] if finished or importance else _reusable(run_dir, ranges, digest)
-    truth = None if importance else campaign.models.truth_model
+    design = design_of(campaign)
+    ranges = chunk_ranges(campaign) if design.chunked else []
+    done = _reusable(run_dir, ranges, digest) if design.chunked and not finished else []
+    truth = design.truth_model(campaign)
     plan = {
         "campaign": campaign.name, "out": str(run_dir), "samples": campaign.samples, "seed": campaign.seed,
         "design": campaign.design, "method": campaign.method, "chunks": len(ranges), "chunk_size": campaign.chunk_size,
         "chunks_done": len(ranges) if finished else len(done), "screen": campaign.models.screen, "truth": truth,
         "truth_runs": campaign.models.truth_budget if truth else 0, "truth_auto": bool(truth) and campaign.models.auto,
         "jobs": jobs, "backend": backend,
-        "importance_model": campaign.importance_model if importance else None,
+        "sampled_model": design.sampled_model(campaign),
         "estimated_peak_mb": memory_estimate(campaign, vehicle, jobs, top_altitude_ft=top_altitude_ft(campaign, vehicle))["peak"] / MB,
         "nothing_to_do": finished is not None,
     }  # fmt: skip
@@ -90,33 +91,59 @@ def _reusable(run_dir: Path, ranges: list[tuple[int, int]], digest: str) -> list
 
 
 def _estimate(campaign: CampaignSpec, vehicle: VehicleConfig, todo: list[tuple[int, int]], truth_runs: int) -> dict | None:
-    """Estimated seconds by phase of the chunks `todo`, the aggregation and the truth runs; None
-    when a model has workers of its own (not calibrated)."""
-    external = campaign.models.external
-    sampled = campaign.importance_model if campaign.method == "importance" else campaign.models.screen
-    if own_workers(get_model(sampled, external)) or (truth_runs and own_workers(get_model(campaign.models.truth_model, external))):
+    """Estimated seconds by phase of a run whose chunks `todo` are left (the design's estimate
+    from this machine's Calibration); None when a model has workers of its own (not calibrated)."""
+    design, external = design_of(campaign), campaign.models.external
+    truth = design.truth_model(campaign)
+    if own_workers(get_model(design.sampled_model(campaign), external)) or (truth_runs and own_workers(get_model(truth, external))):
         return None
-    t = time.perf_counter()
-    flight = shared_flight(vehicle, campaign.perturbed_fields)
-    flight_s = time.perf_counter() - t
-    if campaign.method == "importance":
-        spec = campaign.importance
-        runs = spec.runs_per_level * spec.max_levels + spec.final_runs  # at most
-        model = get_model(sampled, external)
+    return design.estimate(campaign, vehicle, todo, truth_runs, Calibration(campaign, vehicle))
+
+
+class Calibration:
+    """Timings on this machine, as loaded now, of the work a design's runs are made of, each
+    fitted as fixed + per-vehicle seconds and scaled to the run; the shared trajectory, timed
+    once, is part of the first phase."""
+
+    def __init__(self, campaign: CampaignSpec, vehicle: VehicleConfig):
+        self.campaign, self.vehicle = campaign, vehicle
+        t = time.perf_counter()
+        self.flight = shared_flight(vehicle, campaign.perturbed_fields)
+        self.flight_s = time.perf_counter() - t
+        self._frame = None
+
+    @property
+    def frame(self) -> pd.DataFrame:
+        """A seed block of screened samples (at most the campaign's)."""
+        if self._frame is None:
+            self._frame = screen_frame(self.campaign, self.vehicle, 0, min(self.campaign.samples, SEED_BLOCK), self.flight)[0]
+        return self._frame
+
+    def chunks(self, todo: list[tuple[int, int]]) -> float:
+        """The screen's chunks `todo`: sampling, physics and the parquet encoding."""
+        campaign, vehicle, flight = self.campaign, self.vehicle, self.flight
+        fixed, each = _linear_cost(*_sized(campaign, lambda n: _chunk_seconds(campaign, vehicle, flight, n)))
+        return self.flight_s + len(todo) * fixed + sum(b - a for a, b in todo) * each
+
+    def aggregation(self, samples: int) -> float:
+        """The aggregation of `samples` screened samples."""
+        frame = self.frame
+        fixed, each = _linear_cost(lambda n: _seconds(lambda: _aggregate(frame.iloc[:n], self.campaign)), len(frame))
+        return fixed + samples * each
+
+    def truth(self, name: str, runs: int) -> float:
+        """`runs` truth runs of model `name`, in pieces of TRUTH_PIECE."""
+        model, frame, vehicle = get_model(name, self.campaign.models.external), self.frame, self.vehicle
+        columns = {f: frame[f].to_numpy() for f in (SAMPLE_ID, *self.campaign.perturbed_fields)}
+        fixed, each = _linear_cost(lambda n: _seconds(lambda: run_truth(model, vehicle, {k: v[:n] for k, v in columns.items()}, self.flight,
+                                                                        numba.config.NUMBA_NUM_THREADS)), min(TRUTH_CALIBRATION, len(frame)))  # fmt: skip
+        return math.ceil(runs / TRUTH_PIECE) * fixed + runs * each
+
+    def model_runs(self, name: str, runs: int, calls: int) -> float:
+        """`runs` runs of model `name` on the nominal distribution, in `calls` calls."""
+        model, campaign, vehicle, flight = get_model(name, self.campaign.models.external), self.campaign, self.vehicle, self.flight
         fixed, each = _linear_cost(*_sized(campaign, lambda n: _model_seconds(model, campaign, vehicle, flight, n)))
-        return {"importance sampling (at most)": flight_s + (spec.max_levels + 1) * fixed + runs * each}
-    fixed, each = _linear_cost(*_sized(campaign, lambda n: _chunk_seconds(campaign, vehicle, flight, n)))
-    frame = screen_frame(campaign, vehicle, 0, min(campaign.samples, SEED_BLOCK), flight)[0]
-    agg_fixed, agg_each = _linear_cost(lambda n: _seconds(lambda: _aggregate(frame.iloc[:n], campaign)), len(frame))
-    out = {"sampling+physics": flight_s + len(todo) * fixed + sum(b - a for a, b in todo) * each,
-           "aggregation": agg_fixed + campaign.samples * agg_each}  # fmt: skip
-    if truth_runs:
-        model = get_model(campaign.models.truth_model, external)
-        columns = {f: frame[f].to_numpy() for f in (SAMPLE_ID, *campaign.perturbed_fields)}
-        cost = _linear_cost(lambda n: _seconds(lambda: run_truth(model, vehicle, {k: v[:n] for k, v in columns.items()}, flight,
-                                                                 numba.config.NUMBA_NUM_THREADS)), min(TRUTH_CALIBRATION, len(frame)))  # fmt: skip
-        out["truth runs"] = math.ceil(truth_runs / TRUTH_PIECE) * cost[0] + truth_runs * cost[1]
-    return out
+        return self.flight_s + calls * fixed + runs * each
 
 
 def _sized(campaign: CampaignSpec, seconds: Callable[[int], float]) -> tuple[Callable[[int], float], int]:
@@ -173,13 +200,7 @@ def plan_lines(plan: dict) -> list[str]:
     work = (f"  {plan['samples']:,} samples (seed {plan['seed']}, design {plan['design']})"
             + (f" in {plan['chunks']} chunks of up to {plan['chunk_size']:,}" if plan["chunks"] else "")
             + (f", {plan['chunks_done']} already done (--resume)" if plan["chunks_done"] else ""))  # fmt: skip
-    if plan["method"] == "importance":
-        models = f"  method importance: adaptive importance sampling of {plan['importance_model']}"
-    else:
-        models = f"  screen {plan['screen']} on every sample; " + (
-            (f"truth {plan['truth']} in looks until the gate's question is decided, at most {plan['truth_runs']:,} runs (a pass"
-             f" takes at least {plan['truth_runs_to_pass']:,})" if plan["truth_auto"] else
-             f"truth {plan['truth']} on {plan['truth_runs']:,} of them") if plan["truth"] else "no truth model")  # fmt: skip
+    models = get_design(plan["method"]).plan_line(plan)
     if plan["cannot_pass"]:
         models += f"\n  the gate cannot pass: {plan['cannot_pass']}"
     at_most = " at most" if plan["truth_auto"] else ""

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from tolerance.campaign import integrity, store
+from tolerance.campaign.designs import design_of
 from tolerance.campaign.extremes import check_extremes, top_altitude_ft
 from tolerance.campaign.phases import compiled_count
 from tolerance.campaign.workers import end_with_parent
@@ -105,7 +106,8 @@ def warm_up(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
 
 def _other_model(campaign: CampaignSpec):
     """The model besides the screen that the run calls in its numba processes, or None."""
-    name = campaign.importance_model if campaign.method == "importance" else campaign.models.truth_model
+    design = design_of(campaign)
+    name = design.truth_model(campaign) or design.sampled_model(campaign)
     if name is None or name == campaign.models.screen:
         return None
     model = get_model(name, campaign.models.external)

@@ -34,6 +34,8 @@ MAX_SOBOL_SAMPLES = 2**30  # scipy's Sobol with its default 30 bits
 # Largest asymmetry of a "symmetric" correlation matrix written by hand (rounding only).
 SYMMETRY_TOLERANCE = 1e-12
 
+# The estimators a campaign's `method` names (tolerance.campaign.designs registers more).
+METHODS = {"monte_carlo": "`samples` plain draws", "importance": "adaptive importance sampling of lock-in"}
 # Numeric per-vehicle figures of the outcome table (tolerance.models.outcome) that a limit can bound.
 LIMITABLE = ("max_load_factor_g", "delta_p_max_q_rad_s", "p_max_q_rad_s", "ratio_max_q", "dwell_s")
 DOTTED_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
@@ -218,13 +220,21 @@ class CampaignSpec(Spec):
     )
     correlation: Correlation | None = None
     models: Models = Field(default_factory=Models)
-    method: Literal["monte_carlo", "importance"] = Field(
-        "monte_carlo", description="monte_carlo: `samples` plain draws; importance: adaptive importance sampling of lock-in"
+    method: str = Field(
+        "monte_carlo", description="; ".join(f"{name}: {text}" for name, text in METHODS.items()),
+        json_schema_extra=lambda schema: schema.update(enum=list(METHODS)),
     )
     importance: Importance = Field(default_factory=Importance)
     limits: dict[str, float] = Field(default_factory=dict, description="outcome column -> threshold; event: value > threshold")
     tables: list[TableSpec] = Field(default_factory=list)
     gate: Gate = Field(default_factory=Gate)
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, method: str) -> str:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+        return method
 
     @field_validator("set")
     @classmethod

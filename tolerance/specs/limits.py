@@ -79,7 +79,7 @@ def memory_estimate(
     samples_per_trajectory, trajectory = _trajectory_bytes(vehicle, top_altitude_ft)
     held = held_runs(campaign)
     # importance sampling runs a level (or a piece of the final runs) at once, in one process
-    chunk = min(campaign.chunk_size, campaign.samples) if campaign.method == "monte_carlo" else campaign.importance.runs_per_level
+    chunk = campaign.importance.runs_per_level if campaign.method == "importance" else min(campaign.chunk_size, campaign.samples)
     per_vehicle_trajectory = not shares_trajectory(campaign.perturbed_fields)
     trajectories = 1
     if per_vehicle_trajectory:
@@ -102,7 +102,7 @@ def memory_estimate(
 def held_runs(campaign: CampaignSpec) -> int:
     """The runs whose rows the run holds at once at the end: every sample, or with importance
     sampling every level's runs and the final ones."""
-    if campaign.method == "monte_carlo":
+    if campaign.method != "importance":
         return campaign.samples
     return campaign.importance.runs_per_level * campaign.importance.max_levels + campaign.importance.final_runs
 
