@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from tolerance.models import linear, sixdof
 from tolerance.models.batch import flight_conditions, make_batch, roll_vehicles
 from tolerance.physics import linear as kernel
+from tolerance.physics.linear_constants import entry_angular_state
 from tolerance.physics import sixdof as six
 from tolerance.physics import trim
 from tolerance.physics.roll import turn_about_x
@@ -61,11 +62,11 @@ def theory(config, p, ca=0.0, cna=None, cmq=None, cm0=0.0, cn0=0.0):
     return g1, g2, (-cn0 + 1j * cm0) / i_prime
 
 
-def fly_frozen(config, p, time_s, step_s, cm0=0.0, cn0=0.0, disturbed=True, **coefficients):
+def fly_frozen(config, p, time_s, step_s, cm0=0.0, cn0=0.0, disturbed=1.0, **coefficients):
     """delta(t) = beta + i alpha every step, no c.g. offset (p stays p); the reference entry's
-    alpha_i and r_i if disturbed, else none."""
+    alpha_i and r_i times `disturbed` (0: none)."""
     cfg = with_linear_step(config, step_s)
-    entry = {} if disturbed else {"entry.alpha_deg": [0.0], "entry.yaw_rate_rad_s": [0.0]}
+    entry = {"entry.alpha_deg": [disturbed * config.entry.alpha_deg], "entry.yaw_rate_rad_s": [disturbed * config.entry.yaw_rate_rad_s]}
     batch = make_batch(cfg, {"entry.roll_rate_rad_s": [p], "asymmetry.cg_offset_y_ft": [0.0], "asymmetry.cm0": [cm0],
                              "asymmetry.cn0": [cn0], **entry})  # fmt: skip
     h = linear.run(batch, keep_history=True, flight=frozen_flight(cfg, time_s, **coefficients))[1].history[0]
@@ -78,10 +79,11 @@ def fly_frozen(config, p, time_s, step_s, cm0=0.0, cn0=0.0, disturbed=True, **co
 
 @pytest.mark.parametrize("p", [0.0, 20.0, 41.0, 80.0])
 def test_frozen_motion_has_the_exponents_of_eq_1(reference, p):
-    """The free motion is two modes exp(s t), s the roots of s^2 + G1 s - G2 = 0 (C_A = 0, so
-    that the lift slope is C_N_alpha as in Eq. 1), to RK4's own error of (|s| h)^4 / 120
-    relative (at 1 ms, 3e-7 for the fastest mode at p_cr)."""
-    delta = fly_frozen(reference, p, 1.0, 0.001, ca=0.0)
+    """The small free motion is two modes exp(s t), s the roots of s^2 + G1 s - G2 = 0 (C_A = 0,
+    so that the lift slope is C_N_alpha as in Eq. 1), to RK4's own error of (|s| h)^4 / 120
+    relative (at 1 ms, 3e-7 for the fastest mode at p_cr). Small: a hundredth of the reference
+    entry's disturbance (1e-4 rad), where Eq. L12's kinematics add 3e-9 relative."""
+    delta = fly_frozen(reference, p, 1.0, 0.001, disturbed=0.01, ca=0.0)
     g1, g2, _ = theory(reference, p)
     fitted = np.sort_complex(fitted_exponents(delta, 0.001) * 1j) / 1j
     expected = np.sort_complex(np.roots([1.0, g1, -g2]) * 1j) / 1j
@@ -98,14 +100,15 @@ def test_frozen_motion_settles_on_the_rolling_trim(reference, lam, cmq):
     q = 0.5 * RHO * SPEED**2
     p = lam * trim.critical_roll_rate(-0.0208, q, m.reference_area_ft2, m.reference_length_ft, m.pitch_inertia_slug_ft2,
                                       m.roll_inertia_slug_ft2)  # fmt: skip
-    g1, g2, g3 = theory(reference, p, ca=0.12, cna=6.7, cmq=cmq, cm0=1e-5, cn0=1e-5)
+    # trim moments small enough (|delta_T| <= 3.4e-5 rad) that Eq. L12 adds < 1e-9 relative
+    g1, g2, g3 = theory(reference, p, ca=0.12, cna=6.7, cmq=cmq, cm0=1e-7, cn0=1e-7)
     time_s = 15.0 / -np.max(np.roots([1.0, g1, -g2]).real)  # the transient decays by e^-15
-    delta = fly_frozen(reference, p, time_s, 0.002, cm0=1e-5, cn0=1e-5, disturbed=False, ca=0.12, cna=6.7, cmq=cmq)
+    delta = fly_frozen(reference, p, time_s, 0.002, cm0=1e-7, cn0=1e-7, disturbed=0.0, ca=0.12, cna=6.7, cmq=cmq)
     assert abs(delta[-1] + g3 / g2) < 1e-6 * abs(g3 / g2)
     if cmq == 0.0:
         mu = trim.damping_ratio(RHO, 6.7 - 0.12, 0.0, -0.0208, m.reference_area_ft2, m.reference_length_ft, m.mass_slug,
                                 m.pitch_inertia_slug_ft2, m.roll_inertia_slug_ft2)  # fmt: skip
-        alpha0, beta0 = trim.nonrolling_trim_alpha(1e-5, -0.0208), trim.nonrolling_trim_beta(1e-5, 0.12, 0.0, -0.0208, 1.0)
+        alpha0, beta0 = trim.nonrolling_trim_alpha(1e-7, -0.0208), trim.nonrolling_trim_beta(1e-7, 0.12, 0.0, -0.0208, 1.0)
         expected = trim.rolling_trim_beta(alpha0, beta0, lam, mu) + 1j * trim.rolling_trim_alpha(alpha0, beta0, lam, mu)
         assert abs(delta[-1] - expected) < 1e-6 * abs(expected)
 
@@ -166,7 +169,7 @@ def test_entry_state_is_the_sixdofs(alpha_deg, beta_deg, q0, r0, angle):
     u, v, w = rotation(s[None, 6:10])[0].T @ s[3:6]
     v, w = turn_about_x(v, w, angle)
     total = np.arctan2(np.hypot(v, w), u)
-    start = kernel.entry_angular_state(a, b, q0, r0, angle)
+    start = entry_angular_state(a, b, q0, r0, angle)
     cross_flow = np.hypot(v, w)
     # |delta| is the total angle and delta lies along the cross-flow (v, w), both said without
     # dividing by |(v, w)|: alpha = beta = 0 (no cross-flow) is a case like any other

@@ -15,17 +15,18 @@ from tolerance.models.batch import Batch, flight_conditions, mostly_distinct, po
 from tolerance.models.represented import DECLARED
 from tolerance.models.outcome import outcome_table
 from tolerance.physics import linear, linear_fused
+from tolerance.physics.linear_constants import AngularState, entry_angular_state
 from tolerance.physics.roll import RollVehicles
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.specs.loading import SpecError
 from tolerance.units import RAD_PER_DEG
 
 
-def entry_state(batch: Batch) -> linear.AngularState:
+def entry_state(batch: Batch) -> AngularState:
     """The entry attitude and rates of every vehicle in the frame of its c.g. offset."""
     angle = np.arctan2(batch["asymmetry.cg_offset_z_ft"], batch["asymmetry.cg_offset_y_ft"])
-    return linear.entry_angular_state(batch["entry.alpha_deg"] * RAD_PER_DEG, batch["entry.beta_deg"] * RAD_PER_DEG,
-                                      batch["entry.pitch_rate_rad_s"], batch["entry.yaw_rate_rad_s"], angle)  # fmt: skip
+    return entry_angular_state(batch["entry.alpha_deg"] * RAD_PER_DEG, batch["entry.beta_deg"] * RAD_PER_DEG,
+                               batch["entry.pitch_rate_rad_s"], batch["entry.yaw_rate_rad_s"], angle)  # fmt: skip
 
 
 def check_step(batch: Batch, stiffness: np.ndarray, vehicles: RollVehicles, roll_rate_rad_s=None) -> None:

@@ -41,9 +41,9 @@ from tolerance.physics.linear import (
     _store,
     block_tilted,
     entry_rows,
-    flight_fields,
     vehicle_constants,
 )
+from tolerance.physics.linear_constants import flight_fields
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.roll import RollVehicles
 from tolerance.physics.trajectory import COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, near, rates_at, redo
