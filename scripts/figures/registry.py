@@ -64,6 +64,8 @@ FIGURES: list[Figure] = [
     *(simulate("jsbsim", f"{sets} {US76}", f"{name}-us1976", groups=(JSBSIM,)) for name, sets in CASES.items()),
     _script("paper-table", "python scripts/paper_table.py", "analytical"),
     _script("model-table", "python scripts/model_table.py", "analytical and sixdof"),
+    _script("tilt-agreement", "python scripts/tilt_agreement.py", "linear, analytical and sixdof", (EXPENSIVE,)),
+    _script("tilt-damping", "python scripts/tilt_agreement.py --damping", "analytical and sixdof", (EXPENSIVE,)),
     _script("coverage-table", "python -m tests.unit.test_multifidelity", "synthetic screen and truth (no roll model)"),
     _script("fault-table", "python scripts/fault_table.py", "analytical (small campaigns)", (EXPENSIVE,)),
     *CAMPAIGNS,

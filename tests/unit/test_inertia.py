@@ -137,15 +137,45 @@ def test_products_turn_with_the_body_axes(model):
     assert b["p_max_q_rad_s"] == pytest.approx(a["p_max_q_rad_s"], rel=1e-9)
 
 
+@settings(max_examples=15, deadline=None)
+@given(st.floats(-np.pi, np.pi), st.floats(-0.01, 0.01), st.floats(-0.01, 0.01), st.floats(-6e-4, 6e-4),
+       st.floats(-6e-4, 6e-4))  # fmt: skip
+def test_the_vehicle_turned_by_half_a_turn_rolls_alike(angle, pxy, pxz, cm0, cn0):
+    """The c.g. offset at any phase, the tilt, the trim moments and the entry incidence and rates
+    all turned by pi about X (each transverse vector negated) are the same vehicle: the same p
+    at max q and class, in either screen (with Eq. L12's large-trim kinematics in the linear one)."""
+    config = load(VehicleConfig, REFERENCE, ["mass.yaw_inertia_slug_ft2=2.76"])
+    e = config.entry
+    columns = {"asymmetry.cg_offset_y_ft": 0.0025 * np.cos(angle), "asymmetry.cg_offset_z_ft": 0.0025 * np.sin(angle),
+               "mass.product_xy_slug_ft2": pxy, "mass.product_xz_slug_ft2": pxz, "asymmetry.cm0": cm0, "asymmetry.cn0": cn0,
+               "entry.alpha_deg": e.alpha_deg, "entry.beta_deg": 0.1, "entry.pitch_rate_rad_s": 0.02,
+               "entry.yaw_rate_rad_s": e.yaw_rate_rad_s}  # fmt: skip
+    turned = {k: -v for k, v in columns.items()}
+    for model in (linear, analytical):
+        a, b = (outcomes(model.MODEL, config, {k: [v] for k, v in c.items()}).iloc[0] for c in (columns, turned))
+        assert b["p_max_q_rad_s"] == pytest.approx(a["p_max_q_rad_s"], rel=1e-8)
+        assert a["roll_class"] == b["roll_class"]
+
+
 @pytest.mark.parametrize("changes, plane, within", [
     (["mass.product_xz_slug_ft2=0.013526"], "in", 0.03),  # +0.5 % of I
     (["mass.product_xy_slug_ft2=-0.013526"], "in", 0.03),  # -0.5 % of I
+    (["mass.product_xz_slug_ft2=-0.013526"], "in", 0.03),
+    (["mass.product_xy_slug_ft2=0.013526"], "in", 0.03),
+    (["mass.product_xz_slug_ft2=0.013526"], "out", 0.05),  # the trims of 0.2 rad: Eq. L12's
+    (["mass.product_xy_slug_ft2=0.013526"], "out", 0.05),
+    (["mass.product_xz_slug_ft2=-0.013526"], "out", 0.05),
+    (["mass.product_xy_slug_ft2=-0.013526"], "out", 0.05),
+    (["mass.product_xz_slug_ft2=0.0027053"], "out", 0.05),  # +0.1 % of I
+    (["mass.product_xy_slug_ft2=-0.0027053"], "in", 0.03),  # -0.1 % of I
     (["mass.yaw_inertia_slug_ft2=2.7594"], "in", 0.05),  # I + 2 %
+    (["mass.yaw_inertia_slug_ft2=2.6512"], "out", 0.05),  # I - 2 %
 ])  # fmt: skip
 def test_the_linear_models_critical_value_is_the_sixdofs(changes, plane, within):
-    """The critical C_n0 of the linear model within 3 % of the 6-DOF's for a tilt of 0.5 % of I
-    (5 % for a yaw inertia 2 % above the pitch one); searched to 1 % here (the issue's own
-    figures, to 1e-4: scripts/tilt_agreement.py, docs/linear-model.md)."""
+    """The critical value of the linear model within 3 % of the 6-DOF's in plane and 5 % out of
+    plane for a tilt of 0.1-0.5 % of I, and within 5 % for a yaw inertia 2 % from the pitch one
+    (the issue's bars); searched to 1 % here (the figures to 1e-4: scripts/tilt_agreement.py,
+    docs/linear-model.md: the largest ratio 1.022, out of plane at I_xy = +0.5 %)."""
     config = load(VehicleConfig, REFERENCE, changes)
     found = {}
     for name, model in (("linear", linear.MODEL), ("sixdof", sixdof.MODEL)):
