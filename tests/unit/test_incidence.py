@@ -45,7 +45,7 @@ def test_the_term_is_the_exact_rate_of_the_total_incidence(theta, phi, p, q, r):
     linear form -i p delta + Omega plus the term, to the series' 1e-6 below 0.5 rad."""
     n = np.array([np.cos(theta), np.sin(theta) * np.cos(phi), np.sin(theta) * np.sin(phi)])
     n_dot = -np.cross([p, q, r], n)
-    speed = np.linalg.norm(n_dot)
+    speed = np.max(np.abs(n_dot))  # no squares: they underflow for the tiniest rates
     h = 1e-7 / speed if speed > 0.0 else 1.0  # a step along n_dot of 1e-7 rad
     exact = (incidence(n + h * n_dot) - incidence(n - h * n_dot)) / (2.0 * h)
     delta, omega = incidence(n), -r + 1j * q
