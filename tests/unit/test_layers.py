@@ -29,7 +29,7 @@ LAYERS = [
 RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
 # Files over MAX_LINES being split on other branches (physics kernels); the lead removes this
 # list once they are merged.
-OVER_LIMIT = {"tolerance/physics/linear.py", "tolerance/physics/roll.py", "tolerance/physics/sixdof.py", "tolerance/physics/trajectory.py"}
+OVER_LIMIT = {"tolerance/physics/roll.py", "tolerance/physics/sixdof.py", "tolerance/physics/trajectory.py"}
 
 
 def module_name(path: Path) -> str:
