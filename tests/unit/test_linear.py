@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from tolerance.models import linear, sixdof
 from tolerance.models.batch import flight_conditions, make_batch, roll_vehicles
 from tolerance.physics import linear as kernel
+from tolerance.physics import linear_kernel
 from tolerance.physics import sixdof as six
 from tolerance.physics import trim
 from tolerance.physics.roll import turn_about_x
@@ -69,8 +70,8 @@ def fly_frozen(config, p, time_s, step_s, cm0=0.0, cn0=0.0, disturbed=True, **co
     batch = make_batch(cfg, {"entry.roll_rate_rad_s": [p], "asymmetry.cg_offset_y_ft": [0.0], "asymmetry.cm0": [cm0],
                              "asymmetry.cn0": [cn0], **entry})  # fmt: skip
     h = linear.run(batch, keep_history=True, flight=frozen_flight(cfg, time_s, **coefficients))[1].history[0]
-    assert np.all(h[:, kernel.H_P] == p)
-    return h[:, kernel.H_BETA] + 1j * h[:, kernel.H_ALPHA]
+    assert np.all(h[:, linear_kernel.H_P] == p)
+    return h[:, linear_kernel.H_BETA] + 1j * h[:, linear_kernel.H_ALPHA]
 
 
 # --- frozen flight conditions: linear theory (Eqs. 1-10) -----------------------------------------
@@ -117,7 +118,7 @@ def test_no_offset_no_roll_torque(reference, flight):
     """Without a c.g. offset nothing rolls the vehicle, whatever its trim moments."""
     h = histories(reference, {"asymmetry.cg_offset_y_ft": [0.0, 0.0], "asymmetry.cn0": [4e-4, 0.0],
                               "asymmetry.cm0": [0.0, -1e-3]}, flight)  # fmt: skip
-    assert np.all(h[:, :, kernel.H_P] == 12.56)
+    assert np.all(h[:, :, linear_kernel.H_P] == 12.56)
 
 
 def test_offset_trim_cancelled_by_the_yaw_moment(reference, flight):
@@ -126,7 +127,7 @@ def test_offset_trim_cancelled_by_the_yaw_moment(reference, flight):
     row, d = reference.aero.table[0], reference.mass.reference_length_ft
     columns = {"asymmetry.cn0": [row.ca * 0.0025 / d], "entry.alpha_deg": [0.0], "entry.yaw_rate_rad_s": [0.0]}
     h = histories(reference, columns, flight)[0]
-    assert np.max(np.abs(h[:, kernel.H_ALPHA])) < 1e-15 and np.max(np.abs(h[:, kernel.H_P] - 12.56)) < 1e-12
+    assert np.max(np.abs(h[:, linear_kernel.H_ALPHA])) < 1e-15 and np.max(np.abs(h[:, linear_kernel.H_P] - 12.56)) < 1e-12
 
 
 @settings(max_examples=10, deadline=None)
@@ -138,8 +139,8 @@ def test_mirror_image_spins_the_other_way(reference, flight, cm0, cn0, p0, alpha
     h = histories(reference, {"asymmetry.cm0": [cm0, -cm0], "asymmetry.cn0": [cn0, cn0], "entry.roll_rate_rad_s": [p0, -p0],
                               "entry.alpha_deg": [alpha_deg, -alpha_deg], "entry.pitch_rate_rad_s": [q0, -q0],
                               "entry.yaw_rate_rad_s": [r0, r0]}, flight)  # fmt: skip
-    assert np.array_equal(h[0, :, kernel.H_P], -h[1, :, kernel.H_P])
-    assert np.array_equal(h[0, :, kernel.H_ALPHA], -h[1, :, kernel.H_ALPHA])
+    assert np.array_equal(h[0, :, linear_kernel.H_P], -h[1, :, linear_kernel.H_P])
+    assert np.array_equal(h[0, :, linear_kernel.H_ALPHA], -h[1, :, linear_kernel.H_ALPHA])
 
 
 @settings(max_examples=10, deadline=None)
@@ -153,7 +154,7 @@ def test_offset_in_any_direction_is_a_rotation(reference, flight, angle, cm0, cn
         "asymmetry.cg_offset_y_ft": [0.0025, 0.0025 * c], "asymmetry.cg_offset_z_ft": [0.0, 0.0025 * s],
         "asymmetry.cm0": [cm0, c * cm0 - s * cn0], "asymmetry.cn0": [cn0, s * cm0 + c * cn0], "entry.alpha_deg": [0.0, 0.0],
         "entry.pitch_rate_rad_s": [q0, q1], "entry.yaw_rate_rad_s": [r0, r1]}, flight)  # fmt: skip
-    assert np.allclose(h[0, :, kernel.H_P], h[1, :, kernel.H_P], rtol=1e-9, atol=1e-9)
+    assert np.allclose(h[0, :, linear_kernel.H_P], h[1, :, linear_kernel.H_P], rtol=1e-9, atol=1e-9)
 
 
 @settings(max_examples=40, deadline=None)
@@ -182,7 +183,7 @@ CASES = {"asymmetry.cn0": [0.0001, 0.0006, 0.0, 0.0003], "asymmetry.cm0": [0.0, 
 
 def p_every(config, flight, step_s, every_s):
     """p (n, n_samples) of the CASES at step_s, sampled every every_s."""
-    return histories(with_linear_step(config, step_s), CASES, flight)[:, :: int(round(every_s / step_s)), kernel.H_P]
+    return histories(with_linear_step(config, step_s), CASES, flight)[:, :: int(round(every_s / step_s)), linear_kernel.H_P]
 
 
 def test_roll_history_converges_at_fourth_order(reference, flight):

@@ -12,7 +12,7 @@ from scipy.integrate import cumulative_simpson
 from tolerance.models import analytical, get_model, linear, sixdof
 from tolerance.models.batch import make_batch
 from tolerance.models.outcome import outcome_table
-from tolerance.physics import linear as linear_kernel
+from tolerance.physics import linear_kernel
 from tolerance.physics import trim
 from tolerance.specs import VehicleConfig, load
 

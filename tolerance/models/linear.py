@@ -14,7 +14,7 @@ import pandas as pd
 from tolerance.models.batch import Batch, flight_conditions, mostly_distinct, point_masses_of, roll_vehicles
 from tolerance.models.represented import DECLARED
 from tolerance.models.outcome import outcome_table
-from tolerance.physics import linear, linear_fused
+from tolerance.physics import linear, linear_fused, linear_kernel
 from tolerance.physics.roll import RollVehicles
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.specs.loading import SpecError
@@ -46,20 +46,20 @@ def check_step(batch: Batch, stiffness: np.ndarray, vehicles: RollVehicles, roll
                     "choose a shorter step")  # fmt: skip
 
 
-def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> tuple[FlightConditions, linear.LinearRun]:
+def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> tuple[FlightConditions, linear_kernel.LinearRun]:
     """The flight conditions and the run of the batch on them (stored); `flight` may be given
     when already computed for its trajectory groups."""
     flight = flight_conditions(batch) if flight is None else flight
     vehicles = roll_vehicles(batch)
     stiffness = linear.peak_stiffness(flight, vehicles.traj)
     check_step(batch, stiffness, vehicles)
-    out = linear.integrate_linear(flight, vehicles, entry_state(batch), batch.config.numerics.linear_step_s,
+    out = linear_kernel.integrate_linear(flight, vehicles, entry_state(batch), batch.config.numerics.linear_step_s,
                                   flight.max_q_time_s(), batch.config.classifier.lock_floor, keep_history)  # fmt: skip
     check_step(batch, stiffness, vehicles, out.max_roll_rate_rad_s)
     return flight, out
 
 
-def run_fused(batch: Batch) -> linear.LinearRun:
+def run_fused(batch: Batch) -> linear_kernel.LinearRun:
     """The run of a batch whose vehicles each integrate their own point-mass trajectory
     alongside (linear_fused), the step checked after it as `run` checks it before and after."""
     vehicles = roll_vehicles(batch)
@@ -100,12 +100,12 @@ def simulate(batch: Batch, index: int = 0) -> tuple[pd.DataFrame, pd.Series]:
         {
             "t_s": t,
             **at,
-            "p_rad_s": h[:, linear.H_P],
-            "p_cr_rad_s": h[:, linear.H_PCR],
-            "lambda": h[:, linear.H_P] / h[:, linear.H_PCR],
-            "alpha_t_rad": h[:, linear.H_ALPHA],
-            "beta_t_rad": h[:, linear.H_BETA],
-            "g_n": h[:, linear.H_LOAD],
+            "p_rad_s": h[:, linear_kernel.H_P],
+            "p_cr_rad_s": h[:, linear_kernel.H_PCR],
+            "lambda": h[:, linear_kernel.H_P] / h[:, linear_kernel.H_PCR],
+            "alpha_t_rad": h[:, linear_kernel.H_ALPHA],
+            "beta_t_rad": h[:, linear_kernel.H_BETA],
+            "g_n": h[:, linear_kernel.H_LOAD],
         }
     )
     return table, outcome_table(one, out.result).iloc[0]

@@ -1,7 +1,7 @@
 """The linear-dynamic model's fused kernel: each vehicle's point-mass trajectory integrated in
 its block alongside its angular motion and roll (tolerance.physics.linear), stored nowhere.
 
-The stored path (linear.integrate_linear) integrates every trajectory first, builds the table
+The stored path (linear_kernel.integrate_linear) integrates every trajectory first, builds the table
 of flight conditions F_* and interpolates it linearly in time at each step's middle and end.
 This kernel makes the same samples with the same functions (trajectory.advance,
 trajectory.conditions, linear.flight_fields) and the same interpolation, holding per vehicle
@@ -31,19 +31,17 @@ from tolerance.physics.linear import (
     N_COEF,
     N_CONST,
     N_FLIGHT,
+    N_STATE,
+    S_P,
     AngularState,
-    LinearRun,
-    _advance,
     _coefficients,
-    _interpolate,
-    _observe,
     _observed,
-    _store,
     block_tilted,
     entry_rows,
     flight_fields,
     vehicle_constants,
 )
+from tolerance.physics.linear_kernel import LinearRun, angular_step, interpolate, observe_vehicle, store_coefficients
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.roll import RollVehicles
 from tolerance.physics.trajectory import COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, near, rates_at, redo
@@ -64,7 +62,6 @@ N_SLOTS = 4
 SLOTS = K_MAX + 1
 NEWEST = SLOTS + (N_SLOTS - 1) * N_FLIGHT
 N_TRAJ = SLOTS + N_SLOTS * N_FLIGHT
-N_STATE = 5  # rows of the angular state: Re delta, Im delta, Re Omega, Im Omega, p (linear.entry_rows)
 
 
 
@@ -162,7 +159,7 @@ def _track(tw, o, m, i):
 @inlined
 def last_step(last_sample, sample_dt, dt):
     """The last linear step of a trajectory whose last valid sample is last_sample (as
-    linear.integrate_linear has it)."""
+    linear_kernel.integrate_linear has it)."""
     return np.floor(last_sample * sample_dt / dt + 1e-9)
 
 
@@ -171,7 +168,7 @@ def max_q_step(i, q0, q1, q2, last_sample, sample_dt, dt):
     """The max-q step of a trajectory whose first highest sample is i (q1), with q0, q2 at its
     neighbours (q0 = q1 for i = 0) and last valid sample last_sample: the vertex of their
     parabola rounded to the step, at most the last step, and the last step when i is the last
-    sample (trajectory.FlightConditions.max_q_time_s and linear.integrate_linear)."""
+    sample (trajectory.FlightConditions.max_q_time_s and linear_kernel.integrate_linear)."""
     end = last_step(last_sample, sample_dt, dt)
     if i == last_sample:
         return end
@@ -206,26 +203,26 @@ def _shift(tw, o, m):
 @inlined
 def _between(tw, o, j, slot, w):
     """The flight conditions of vehicle j between the samples of slots slot and slot + 1, at
-    weight w (linear._at's interpolation)."""
+    weight w (linear_kernel._at's interpolation)."""
     a, b = SLOTS + slot * N_FLIGHT, SLOTS + (slot + 1) * N_FLIGHT
     return (
-        _interpolate(tw[_ix(o, a, j)], tw[_ix(o, b, j)], w), _interpolate(tw[_ix(o, a + 1, j)], tw[_ix(o, b + 1, j)], w),
-        _interpolate(tw[_ix(o, a + 2, j)], tw[_ix(o, b + 2, j)], w), _interpolate(tw[_ix(o, a + 3, j)], tw[_ix(o, b + 3, j)], w),
-        _interpolate(tw[_ix(o, a + 4, j)], tw[_ix(o, b + 4, j)], w), _interpolate(tw[_ix(o, a + 5, j)], tw[_ix(o, b + 5, j)], w),
-        _interpolate(tw[_ix(o, a + 6, j)], tw[_ix(o, b + 6, j)], w), _interpolate(tw[_ix(o, a + 7, j)], tw[_ix(o, b + 7, j)], w),
-        _interpolate(tw[_ix(o, a + 8, j)], tw[_ix(o, b + 8, j)], w),
+        interpolate(tw[_ix(o, a, j)], tw[_ix(o, b, j)], w), interpolate(tw[_ix(o, a + 1, j)], tw[_ix(o, b + 1, j)], w),
+        interpolate(tw[_ix(o, a + 2, j)], tw[_ix(o, b + 2, j)], w), interpolate(tw[_ix(o, a + 3, j)], tw[_ix(o, b + 3, j)], w),
+        interpolate(tw[_ix(o, a + 4, j)], tw[_ix(o, b + 4, j)], w), interpolate(tw[_ix(o, a + 5, j)], tw[_ix(o, b + 5, j)], w),
+        interpolate(tw[_ix(o, a + 6, j)], tw[_ix(o, b + 6, j)], w), interpolate(tw[_ix(o, a + 7, j)], tw[_ix(o, b + 7, j)], w),
+        interpolate(tw[_ix(o, a + 8, j)], tw[_ix(o, b + 8, j)], w),
     )  # fmt: skip
 
 
 @inlined
 def _advance_between(tw, o, x, m, now, c, dt, w_mid, end_slot, w_end, tilted):
-    """linear._advance for the block's first m vehicles: the middle of the step between slots 0
+    """linear_kernel.angular_step for the block's first m vehicles: the middle of the step between slots 0
     and 1 at weight w_mid, its end between slots end_slot and end_slot + 1 at w_end."""
     for j in range(m):
-        _advance(x, j, now, _between(tw, o, j, 0, w_mid), _between(tw, o, j, end_slot, w_end), c, dt, tilted)
+        angular_step(x, j, now, _between(tw, o, j, 0, w_mid), _between(tw, o, j, end_slot, w_end), c, dt, tilted)
 
 
-# Compiled without contraction, unlike linear._linear_kernel: a kernel's fastmath flags reach the
+# Compiled without contraction, unlike linear_kernel._linear_kernel: a kernel's fastmath flags reach the
 # functions it inlines, and the trajectory's (trajectory.py) must keep their own arithmetic for
 # its samples to be those of the stored path; the linear model's helpers carry their own flags.
 @block_kernel
@@ -235,7 +232,7 @@ def _fused_kernel(
 ):  # fmt: skip
     """RK4 of each vehicle's point-mass trajectory (the arguments up to n_samples as
     PointMasses.arguments, sample step constants[5]) and of its angular motion and p (linear
-    step dt; const, state as linear._linear_kernel takes them), vehicle i in block i // BLOCK,
+    step dt; const, state as linear_kernel._linear_kernel takes them), vehicle i in block i // BLOCK,
     for the blocks [first, stop): into obs[:, i], its max-q step max_q[i], its largest |p|
     max_roll_rate[i] and the peak of -C_m_alpha q along its trajectory stiffness[i].
     tw : (n_blocks * N_TRAJ * BLOCK,) the blocks' trajectories."""
@@ -260,7 +257,7 @@ def _fused_kernel(
                 x[r, j] = state[r, lo + j]
             for r in range(N_OBS):
                 ob[r, j] = obs[r, lo + j]
-            p0[j] = x[4, j]
+            p0[j] = x[S_P, j]
             tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)] = h0[lo + j], v0[lo + j], gamma0[lo + j]
             tw[_ix(o, ALIVE, j)], tw[_ix(o, LAST, j)], tw[_ix(o, STIFF, j)], tw[_ix(o, K_MAX, j)] = 1.0, 0.0, -np.inf, 0.0
             tw[_ix(o, MACH_LO, j)], tw[_ix(o, MACH_HI, j)] = np.inf, np.inf  # no interval yet: the first sample looks up
@@ -275,7 +272,7 @@ def _fused_kernel(
             made += 1
         for j in range(m):
             f = _between(tw, o, j, 0, 0.0)
-            _store(now, j, _coefficients(f, c, j), _observed(f, c, j))
+            store_coefficients(now, j, _coefficients(f, c, j), _observed(f, c, j))
         k, tilted = 0, block_tilted(c, m)
         while True:
             x_mid, x_end = (k + 0.5) * dt / sample_dt, (k + 1.0) * dt / sample_dt
@@ -291,7 +288,7 @@ def _fused_kernel(
                 _settle(tw, o, m, last, sample_dt, dt)
                 made += 1
             for j in range(m):
-                _observe(ob, j, k, k, x, now, p0, last, top, lock_floor)
+                observe_vehicle(ob, j, k, k, x, now, p0, last, top, lock_floor)
             for j in range(m):
                 if tw[_ix(o, K_TOP, j)] == k:
                     tw[_ix(o, K_MAX, j)] = k
@@ -325,7 +322,7 @@ def _fused_kernel(
 
 def integrate_linear_fused(entries: PointMasses, vehicles: RollVehicles, start: AngularState, step_s: float,
                            lock_floor: float) -> tuple[LinearRun, np.ndarray]:  # fmt: skip
-    """linear.integrate_linear for vehicles that each fly their own point-mass trajectory,
+    """linear_kernel.integrate_linear for vehicles that each fly their own point-mass trajectory,
     entry i for vehicle i (vehicles.traj unused), integrated alongside without being stored;
     also the peak of -C_m_alpha q along each trajectory (n,) (linear.peak_stiffness). The
     linear step is at most twice the trajectory's (the samples a step reads are two slots)."""
