@@ -63,7 +63,11 @@ from tolerance.physics.trim import (
 )
 
 BLOCK = 256
-# Rows of a block's work array (n_rows, BLOCK). Per-vehicle constants first (the rows of
+# The distance between two rows of a block's work array, in doubles: a little more than BLOCK, so
+# that a member's rows fall in different sets of the L1 cache (at 256 doubles, 2 KB, they fell
+# in two of its 64 sets, and a loop touching thirty rows missed it on every vehicle).
+ROW = BLOCK + 8
+# Rows of a block's work array (n_rows, ROW apart, BLOCK of each used). Per-vehicle constants first (the rows of
 # RollVehicles.per_vehicle, then the factors of Eqs. 11-22 that depend on the vehicle alone),
 # then p, then the roll equation's terms at three samples (a step's start, middle and end);
 # the fused kernel adds its trajectories' state.
@@ -154,7 +158,7 @@ def rotate_to_offset_frame(dy, dz, cm0, cn0):
 
 @ir_inlined
 def _ix(o, row, j):
-    return flat_index(o, row, j, BLOCK)
+    return flat_index(o, row, j, ROW)
 
 
 @inlined
@@ -332,11 +336,11 @@ def _stored_kernel(
     Blocks order[block_lo[b]:block_hi[b]] share one max-q step; `block_same` marks those
     that also share one trajectory and mass properties. A vehicle past its trajectory's last
     step keeps p and adds no load factor: its figures through max q are complete, max q being
-    at or before its last step. work : (n_blocks * N_STORED * BLOCK,) the blocks' rows."""
+    at or before its last step. work : (n_blocks * N_STORED * ROW,) the blocks' rows."""
     keep = history.shape[0] == obs.shape[1]
     for b in range(first, stop):
-        o = b * N_STORED * BLOCK
-        ob, members = np.empty((N_OBS, BLOCK)), np.empty(BLOCK, dtype=np.int64)
+        o = b * N_STORED * ROW
+        ob, members = np.empty((N_OBS, ROW)), np.empty(BLOCK, dtype=np.int64)
         m = block_hi[b] - block_lo[b]
         n_steps = 0
         for j in range(m):
@@ -406,7 +410,7 @@ def _sample(work, o, lo, m, k, s, again, drag, density, tables, nodes, cells, ai
                  work[_ix(o, VALUES + 4, j)] + work[_ix(o, SLOPES + 4, j)] * dx,
                  work[_ix(o, VALUES + 5, j)] + work[_ix(o, SLOPES + 5, j)] * dx, drag[lo + j], constants)  # fmt: skip
         work[_ix(o, AGAIN, j)] = 0.0 if (dx >= 0.0) & (x < work[_ix(o, MACH_HI, j)]) else 1.0
-    for t in range(redo(work, o, m, AGAIN, BLOCK, again)):
+    for t in range(redo(work, o, m, AGAIN, ROW, again)):
         j = again[t]
         h, v, gamma = work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)]
         rho, _, _, ca, cna, cma, cmq, clp, cl0, i = conditions(h, v, lo + j, density, tables, nodes, cells, air, constants)
@@ -426,7 +430,7 @@ def _fused_kernel(
 ):  # fmt: skip
     """RK4 of each vehicle's point-mass trajectory (trajectory.advance, the arguments up to
     n_samples as PointMasses.arguments) and of its p, vehicle i in block i // BLOCK, for the
-    blocks [first, stop), into obs[:, i] and max_q_step[i]; work : (n_blocks * N_FUSED * BLOCK,)
+    blocks [first, stop), into obs[:, i] and max_q_step[i]; work : (n_blocks * N_FUSED * ROW,)
     the blocks' rows.
 
     Max q is the first highest q of the valid samples, its step (i + 1) // 2 for sample i
@@ -435,8 +439,8 @@ def _fused_kernel(
     step each new highest q belongs to; the load factor's maximum is the whole run's."""
     dt = 2.0 * constants[5]
     for b in range(first, stop):
-        o, lo = b * N_FUSED * BLOCK, b * BLOCK
-        ob, aside = np.empty((N_OBS, BLOCK)), np.empty((N_OBS, BLOCK))
+        o, lo = b * N_FUSED * ROW, b * BLOCK
+        ob, aside = np.empty((N_OBS, ROW)), np.empty((N_OBS, ROW))
         members, again = np.empty(BLOCK, dtype=np.int64), np.empty(BLOCK, dtype=np.int64)
         m = min(BLOCK, h0.size - lo)
         for j in range(m):
@@ -462,7 +466,7 @@ def _fused_kernel(
                             work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)] = new_h, new_v, new_gamma
                             work[_ix(o, ALIVE, j)] = alive
                         work[_ix(o, AGAIN, j)] = 1.0 - inside
-                    for t in range(redo(work, o, m, AGAIN, BLOCK, again)):  # stages that left the Mach interval
+                    for t in range(redo(work, o, m, AGAIN, ROW, again)):  # stages that left the Mach interval
                         j = again[t]
                         work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)], work[_ix(o, ALIVE, j)], _ = advance(
                             work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)], work[_ix(o, ALIVE, j)],
@@ -537,7 +541,7 @@ def integrate_roll(
     run_blocks(
         _stored_kernel, lo.size, flight.q_psf, flight.rho_slug_ft3, flight.v_ft_s, flight.ca, flight.cna, flight.cma,
         flight.cmq, flight.clp, flight.cl0, last_step, max_q_step, dt, traj, order, lo, hi, same, per_vehicle, lock_floor,
-        new_observations(1)[:, 0], np.empty(lo.size * N_STORED * BLOCK), obs, history,
+        new_observations(1)[:, 0], np.empty(lo.size * N_STORED * ROW), obs, history,
     )  # fmt: skip
     return RollResult.from_observations(obs, dt, max_q_step[traj], history if keep_history else None)
 
@@ -548,5 +552,5 @@ def integrate_roll_fused(entries: PointMasses, vehicles: RollVehicles, lock_floo
     obs, max_q_step = np.empty((N_OBS, entries.n)), np.zeros(entries.n, dtype=np.int64)
     n_blocks = -(-entries.n // BLOCK)
     run_blocks(_fused_kernel, n_blocks, *entries.arguments, entries.n_samples, vehicles.per_vehicle(), lock_floor,
-               new_observations(1)[:, 0], np.empty(n_blocks * N_FUSED * BLOCK), obs, max_q_step)  # fmt: skip
+               new_observations(1)[:, 0], np.empty(n_blocks * N_FUSED * ROW), obs, max_q_step)  # fmt: skip
     return RollResult.from_observations(obs, 2.0 * entries.step_s, max_q_step)
