@@ -8,6 +8,7 @@ docs/figures.json, and print the docs' quotes again from the record.
     python scripts/docs_figures.py --all           # everything (hours)
     python scripts/docs_figures.py --check         # the docs against the record, nothing run
     python scripts/docs_figures.py --list
+    python scripts/docs_figures.py --untied        # numbers tied to nothing, by doc (--untied README.md: each)
 
 A figure is selected by its id or one of its groups (quick, expensive, speed, jsbsim). Every run
 is deterministic from the campaigns' seeds; timings name the CPU and instruction set they ran on.
@@ -63,6 +64,20 @@ def save(name: str, entry: dict) -> None:
         quotes.RECORD.write_text(json.dumps(record, indent=1, ensure_ascii=False) + "\n")
 
 
+def untied(docs: list[str]) -> int:
+    """The numbers of the docs tied to no figure and exempt by no region: by doc, most first; a
+    named doc's one a line."""
+    found = {p.relative_to(quotes.ROOT).as_posix(): quotes.scan(p)[2] for p in quotes.doc_files()}
+    for name in docs:
+        for number in found.get(name, []):
+            print(f"{name}:{number.line}: {number.printed}  (after {number.context!r})")
+    if not docs:
+        for name, numbers in sorted(found.items(), key=lambda item: -len(item[1])):
+            print(f"{len(numbers):6,d}  {name}")
+        print(f"{sum(map(len, found.values())):6,d}  in all")
+    return 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--only", nargs="+", metavar="ID", help="figures or groups to run")
@@ -71,7 +86,10 @@ def main() -> int:
     parser.add_argument("--no-write", action="store_true", help="record, but leave the docs as they are")
     parser.add_argument("--prune", action="store_true", help="drop from figures-unchecked.json what the docs no longer hold")
     parser.add_argument("--list", action="store_true", help="the figures, their groups and models")
+    parser.add_argument("--untied", nargs="*", metavar="DOC", help="count the numbers tied to nothing by doc (or list a doc's)")
     args = parser.parse_args()
+    if args.untied is not None:
+        return untied(args.untied)
     if args.list:
         for f in FIGURES:
             print(f"{f.id:40s} {','.join(f.groups) or '-':18s} {f.model}")

@@ -1,30 +1,10 @@
-"""Figures computed from others (ratios and differences the docs quote) and the inputs the docs
-state, read from the shipped configs: recomputed whenever the script runs."""
+"""Figures computed from others (ratios and differences the docs quote): recomputed whenever the
+script runs."""
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
-
-import yaml
-
-from .figure import DERIVED, QUICK, Figure, derived
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def config(name: str, path: str) -> Figure:
-    """A campaign file's inputs that the docs quote."""
-
-    def values(run):
-        spec = yaml.safe_load((ROOT / path).read_text())
-        tolerances, models, gate = spec["tolerances"], spec.get("models", {}), spec["gate"]
-        return {"samples": spec["samples"], "truth_samples": models.get("truth_samples", 0),
-                "cn0_std": tolerances["asymmetry.cn0"]["std"], "cm0_std": tolerances["asymmetry.cm0"]["std"],
-                "offset_scale": tolerances["asymmetry.cg_offset"]["radius"]["scale"],
-                "threshold": gate["max_lockin_probability"], "confidence_pct": 100 * gate["confidence"]}  # fmt: skip
-
-    return Figure(f"config-{name}", f"none (the inputs of {path})", (), values, (DERIVED, QUICK))
+from .figure import Figure, derived
 
 
 def _models(v: dict) -> dict[str, float]:
@@ -62,9 +42,6 @@ def _seeds(v: dict) -> dict[str, float]:
 DERIVED_FIGURES: list[Figure] = [
     derived("compare-seeds", "linear (importance sampling, seeds 1-12)", SEEDS, _seeds),
     derived("compare-jsbsim", "jsbsim against sixdof (p at max q)", JSBSIM_PAIRS, _jsbsim),
-    config("baseline", "configs/baseline-tolerances.yaml"),
-    config("tight", "configs/tight-tolerances.yaml"),
-    config("drawing", "configs/drawing-as-limits.yaml"),
     derived("compare-models", "analytical, linear and sixdof (critical searches)", MODELS, _models),
     derived("compare-baseline", "analytical (screen only) against the sixdof truth", ("baseline", "baseline-analytical"),
             lambda v: {"analytical_over_truth": v["baseline-analytical"]["p"] / v["baseline"]["truth_p"]}),  # fmt: skip

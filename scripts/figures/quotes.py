@@ -38,6 +38,7 @@ EXEMPT = {
     "history": "measurements of earlier versions, kept as the reason for a design choice, dated by what they compare",
 }
 PENDING = "(to be measured)"  # in place of the number of a figure not recorded yet (expensive or a timing)
+INLINE = re.compile(r"<!--(?:" + "|".join(EXEMPT) + r")-->")  # one number exempt: `12<!--history-->`
 MARKER = re.compile(r"<!--#(?P<id>[\w\-]+(?:\.[\w\-]+)*)\.(?P<key>[\w\-]+)-->")
 REGION = re.compile(r"^<!--(?P<kind>figure|exempt) (?P<arg>[\w.\-]+)-->\n(?P<body>.*?)^<!--/(?P=kind)-->$", re.S | re.M)
 FENCE = re.compile(r"^```(?P<lang>\w*)\n.*?^```$", re.S | re.M)
@@ -110,7 +111,9 @@ def scan(path: Path, root: Path = ROOT) -> tuple[list[Quote], list[Region], list
             regions.append(Region(name, line(match.start()), match["arg"], match["body"], match.start("body"), match.end("body")))
         elif match["arg"] not in EXEMPT:
             errors.append(f"{name}:{line(match.start())}: exempt reason {match['arg']!r} is not one of {sorted(EXEMPT)}")
+    figures = [(m.start(), m.end()) for m in REGION.finditer(text) if m["kind"] == "figure"]
     inside = lambda offset: any(a <= offset < b for a, b in spans)  # noqa: E731
+    in_figure = lambda offset: any(a <= offset < b for a, b in figures)  # noqa: E731
     code = [m.span() for m in re.finditer(r"`[^`\n]*`", text)]  # a marker in inline code is its syntax, shown
     for match in FENCE.finditer(text):
         if match["lang"] == "console" and not inside(match.start()):
@@ -125,14 +128,12 @@ def scan(path: Path, root: Path = ROOT) -> tuple[list[Quote], list[Region], list
         if text.endswith(PENDING, 0, match.start()):
             quotes.append(Quote(name, line(match.start()), PENDING, match["id"], match["key"], match.start() - len(PENDING)))
             continue
-        number = NUMBER.search(text, max(0, match.start() - 40), match.start())
-        while number and number.end() != match.start():
-            number = NUMBER.search(text, number.start() + 1, match.start())
-        if number is None or inside(match.start()):
+        number = _number_before(text, match.start())
+        if number is None or in_figure(match.start()):
             errors.append(f"{name}:{line(match.start())}: marker {match.group(0)} does not follow a number")
             continue
         quotes.append(Quote(name, line(match.start()), number.group(0), match["id"], match["key"], number.start()))
-    quoted = {q.start for q in quotes}
+    quoted = {q.start for q in quotes} | {n.start() for n in _followed_by(text, INLINE, code)}
     for rule in RULES:
         masked = _mask(masked, [m.span() for m in rule.finditer(masked)])
     untied = []
@@ -144,6 +145,20 @@ def scan(path: Path, root: Path = ROOT) -> tuple[list[Quote], list[Region], list
         before = NUMBER.sub("#", re.sub(r"<!--.*?-->", "", text[max(0, start - 80) : start]).split("\n")[-1])
         untied.append(Untied(name, line(start), text[start : match.end()], " ".join(before.split())[-30:]))
     return quotes, regions, untied, errors
+
+
+def _number_before(text: str, offset: int) -> re.Match | None:
+    """The number that ends at `offset`, if one does."""
+    number = NUMBER.search(text, max(0, offset - 40), offset)
+    while number and number.end() != offset:
+        number = NUMBER.search(text, number.start() + 1, offset)
+    return number
+
+
+def _followed_by(text: str, mark: re.Pattern, code: list[tuple[int, int]]) -> list[re.Match]:
+    """The numbers that `mark` follows at once (outside inline code)."""
+    found = (_number_before(text, m.start()) for m in mark.finditer(text) if not any(a <= m.start() < b for a, b in code))
+    return [number for number in found if number]
 
 
 def load_record(path: Path = RECORD) -> dict:

@@ -7,6 +7,7 @@ from .campaigns import CAMPAIGNS
 from .derived import DERIVED_FIGURES
 from .design import DESIGN_FIGURES
 from .figure import EXPENSIVE, JSBSIM, QUICK, Figure, Step, grab
+from .inputs import INPUT_FIGURES
 from .speed import SPEED_FIGURES
 
 REFERENCE = "configs/reference-1969.yaml"
@@ -70,6 +71,7 @@ FIGURES: list[Figure] = [
     *DESIGN_FIGURES,
     *SPEED_FIGURES,
     *DERIVED_FIGURES,
+    *INPUT_FIGURES,
 ]
 BY_ID = {figure.id: figure for figure in FIGURES}
 assert len(BY_ID) == len(FIGURES), "figure ids must be unique"

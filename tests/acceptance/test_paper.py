@@ -7,6 +7,8 @@ from tolerance.models import analytical
 from tolerance.models.batch import make_batch
 from tolerance.reproduction import criticals, with_step
 
+from .paper import CM0_CRITICAL, CN0_CRITICAL, DELTA_P_MAX_Q_RAD_S, OUT_OVER_IN, P_CR_MAX_Q_RAD_S, T_MAX_Q_S
+
 
 @pytest.fixture(scope="module")
 def found(reference):
@@ -15,23 +17,23 @@ def found(reference):
 
 def test_max_q_and_critical_rate(reference):
     table = analytical.outcomes(make_batch(reference))
-    assert table["t_max_q_s"].iloc[0] == pytest.approx(35.0, abs=0.5)
-    assert table["p_cr_max_q_rad_s"].iloc[0] == pytest.approx(41.0, rel=0.03)
+    assert table["t_max_q_s"].iloc[0] == pytest.approx(T_MAX_Q_S, abs=0.5)
+    assert table["p_cr_max_q_rad_s"].iloc[0] == pytest.approx(P_CR_MAX_Q_RAD_S, rel=0.03)
 
 
 def test_lockin_roll_rate_change_by_max_q(reference, found):
     inside, _ = found
     just_locked = analytical.outcomes(make_batch(reference, {"asymmetry.cn0": [inside.simulated * 1.001]}))
     assert just_locked["roll_class"].iloc[0] == "persistent_lockin"
-    assert just_locked["delta_p_max_q_rad_s"].iloc[0] == pytest.approx(33.0, rel=0.08)
+    assert just_locked["delta_p_max_q_rad_s"].iloc[0] == pytest.approx(DELTA_P_MAX_Q_RAD_S, rel=0.08)
 
 
 def test_critical_asymmetries(found):
     inside, outside = found
     assert inside.coefficient == "cn0" and outside.coefficient == "cm0"
-    assert inside.simulated == pytest.approx(0.000260, rel=0.10)
-    assert outside.simulated == pytest.approx(-0.000520, rel=0.10)
-    assert abs(outside.simulated) / inside.simulated == pytest.approx(2.0, rel=0.10)
+    assert inside.simulated == pytest.approx(CN0_CRITICAL, rel=0.10)
+    assert outside.simulated == pytest.approx(CM0_CRITICAL, rel=0.10)
+    assert abs(outside.simulated) / inside.simulated == pytest.approx(OUT_OVER_IN, rel=0.10)
 
 
 def test_in_plane_criterion_eq31(found):
