@@ -60,7 +60,8 @@ def save(name: str, entry: dict) -> None:
         fcntl.flock(lock, fcntl.LOCK_EX)
         record = quotes.load_record()
         record["figures"][name] = entry
-        record = {"refresh": quotes.REFRESH, "figures": dict(sorted(record["figures"].items()))}
+        kept = {k: v for k, v in sorted(record["figures"].items()) if k in BY_ID}  # a figure no longer defined goes
+        record = {"refresh": quotes.REFRESH, "figures": kept}
         quotes.RECORD.write_text(json.dumps(record, indent=1, ensure_ascii=False) + "\n")
 
 
@@ -84,7 +85,6 @@ def main() -> int:
     parser.add_argument("--all", action="store_true", help="every figure, the expensive and the timings too")
     parser.add_argument("--check", action="store_true", help="check the docs against the record; run nothing")
     parser.add_argument("--no-write", action="store_true", help="record, but leave the docs as they are")
-    parser.add_argument("--prune", action="store_true", help="drop from figures-unchecked.json what the docs no longer hold")
     parser.add_argument("--list", action="store_true", help="the figures, their groups and models")
     parser.add_argument("--untied", nargs="*", metavar="DOC", help="count the numbers tied to nothing by doc (or list a doc's)")
     args = parser.parse_args()
@@ -94,12 +94,7 @@ def main() -> int:
         for f in FIGURES:
             print(f"{f.id:40s} {','.join(f.groups) or '-':18s} {f.model}")
         return 0
-    if args.prune:
-        unchecked = json.loads(quotes.UNCHECKED.read_text())
-        now = quotes.untied_keys()
-        kept = {name: [k for k in keys if k in set(now.get(name, []))] for name, keys in unchecked.items()}
-        quotes.UNCHECKED.write_text(json.dumps(kept, indent=1, ensure_ascii=False) + "\n")
-    if not args.check and not args.prune:
+    if not args.check:
         failed = []
         chosen = selected(args.only, args.all)
         chosen += [f for f in FIGURES if DERIVED in f.groups and f not in chosen]  # recomputed every time

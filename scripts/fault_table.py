@@ -82,12 +82,14 @@ def non_finite_passing(tmp: Path) -> tuple[int, int]:
 
 def damaged_chunks_used(tmp: Path, tries: int) -> tuple[int, int]:
     path = campaign(tmp)
-    cli("run", path, "--out", tmp / "clean")
+    cli("run", path, "--out", tmp / "clean", "--keep-chunks")
     rng, used = random.Random(1), 0
     kinds = ["16 bytes", "copy of another", "garbage page", "truncated", "record missing", "copy with record"]
     for k in range(tries):
         out = tmp / f"damaged{k}"
         shutil.copytree(tmp / "clean", out)
+        manifest = json.loads((out / "manifest.json").read_text())  # as a run killed after its chunks: not complete
+        (out / "manifest.json").write_text(json.dumps(manifest | {"status": "running"}))
         i = rng.randrange(4)
         chunk, other = out / "chunks" / f"{i:05d}.parquet", out / "chunks" / f"{(i + 1) % 4:05d}.parquet"
         kind = kinds[k % len(kinds)]

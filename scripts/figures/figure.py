@@ -81,6 +81,8 @@ def lockin(manifest: dict, prefix: str = "") -> dict[str, float]:
         out |= {f"{prefix}truth_p": truth["p_lockin"], f"{prefix}truth_low": truth["ci_low"],
                 f"{prefix}truth_high": truth["ci_high"], f"{prefix}truth_runs": truth["runs"],
                 f"{prefix}truth_n_lockin": truth["n_lockin"], f"{prefix}truth_ess": truth["effective_sample_size"]}  # fmt: skip
+        if truth.get("sequential"):  # truth_samples: auto: the look it stopped at (1 the first)
+            out[f"{prefix}truth_look"] = truth["sequential"]["look"] + 1
         agree = (manifest.get("truth_agreement") or {}).get("classes")
         if agree is not None:
             out[f"{prefix}agree"] = agree

@@ -5,7 +5,9 @@ is then checked against the file it comes from, not exempted."""
 
 from __future__ import annotations
 
+import ast
 import importlib.util
+import math
 from pathlib import Path
 
 import yaml
@@ -64,18 +66,51 @@ def _defaults(run) -> dict[str, float]:
     vehicle = dict(out)
     out.clear()
     walk(CampaignSpec, "", {CampaignSpec})
-    return vehicle | {k: v for k, v in out.items() if k not in vehicle}
+    both = vehicle | {k: v for k, v in out.items() if k not in vehicle}
+    return both | {f"{k[:-2]}_ms": 1000 * v for k, v in both.items() if k.endswith("_step_s")}  # steps as the docs give them
 
 
 def _paper(run) -> dict[str, float]:
     spec = importlib.util.spec_from_file_location("paper", ROOT / "tests" / "acceptance" / "paper.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    return {name.lower(): float(value) for name, value in vars(module).items() if name.isupper()}
+    got = {name.lower(): float(value) for name, value in vars(module).items() if name.isupper()}
+    return got | {"sixdof_over_analytical": got["cn0_critical_sixdof"] / got["cn0_critical"] - 1,
+                  "cm0_critical_magnitude": abs(got["cm0_critical"]), "cm0_critical_sixdof_magnitude": abs(got["cm0_critical_sixdof"])}
+
+
+def _constants(run) -> dict[str, float]:
+    """Every upper-case number the package's modules assign at their top level (refusal limits,
+    seed blocks, shares chosen by measurement), as `module_name` (`campaign_crossing_sigma`),
+    read from the source (nothing imported: an optional extra's module too); a `_STEP_S` one
+    also in ms, a `LOG_` one also as the chance it stands for (`campaign_crossing_chance`)."""
+    out, known = {}, {}  # known: every constant so far by name, for one made of another module's (imported)
+    paths = sorted((ROOT / "tolerance").rglob("*.py"))
+    stems = [p.stem for p in paths]
+    for path in paths:  # a module by its name, by its package and name where two share one
+        module = path.stem if stems.count(path.stem) == 1 else f"{path.parent.name}_{path.stem}"
+        found = {}
+        for node in ast.parse(path.read_text()).body:
+            target = node.targets[0] if isinstance(node, ast.Assign) and len(node.targets) == 1 else getattr(node, "target", None)
+            if not (isinstance(target, ast.Name) and target.id.isupper() and getattr(node, "value", None)):
+                continue
+            try:
+                value = eval(compile(ast.Expression(node.value), str(path), "eval"), {"math": math, "__builtins__": {}}, known | found)  # noqa: S307
+            except Exception:  # noqa: BLE001 (not a number made of numbers: a name, a call, a table)
+                continue
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                found[target.id] = known[target.id] = value
+                out[f"{module}_{target.id.lower()}"] = float(value)
+                if target.id.endswith("STEP_S"):
+                    out[f"{module}_{target.id.lower()[:-2]}_ms"] = 1000.0 * value
+                if target.id.startswith("LOG_"):
+                    out[f"{module}_{target.id.lower()[4:]}_chance"] = math.exp(value)
+    return out
 
 
 INPUT_FIGURES: list[Figure] = [
     *(config(path.stem.removesuffix("-tolerances"), f"configs/{path.name}") for path in sorted((ROOT / "configs").glob("*.yaml"))),
     Figure("defaults", "none (the specs' field defaults)", (), _defaults, (DERIVED, QUICK)),
+    Figure("constants", "none (the named constants of the specs and the campaign layer)", (), _constants, (DERIVED, QUICK)),
     Figure("paper", "none (the 1969 paper's published figures, tests/acceptance/paper.py)", (), _paper, (DERIVED, QUICK)),
 ]

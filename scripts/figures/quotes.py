@@ -10,12 +10,14 @@ The docs tie what they quote to the record (docs/figures.json) in three ways:
   the figure's timing lines only by count);
 - `<!--exempt REASON-->` ... `<!--/exempt-->` holds numbers that are not figures (REASON one of
   EXEMPT), as inline code (commands, paths, config values) and code blocks other than console
-  blocks do. Equation and figure numbers, compounds such as `6-DOF` or `12.5-ms`, and years are
-  not read as numbers.
+  blocks do; `12<!--REASON-->` right after a number exempts that one. Markers inside an exempt
+  region are still checked. Equation and figure numbers, compounds such as `6-DOF` or `12.5-ms`,
+  years and dates, exit codes and ordered lists' item numbers are not read as numbers.
 
-Every other number is an untied figure, which the check refuses unless it is one of the
-numbers listed in docs/figures-unchecked.json (quotes older than this check, to be tied; the
-list may only shrink).
+Every other number is an untied figure, which the check refuses. A config value, a default or a
+named constant of the package is tied, not exempted: the `config-*`, `defaults` and `constants`
+figures read them from their sources (scripts/figures/inputs.py), as `paper` reads the paper's
+figures from the acceptance tests.
 """
 
 from __future__ import annotations
@@ -29,7 +31,6 @@ from .numbers import NUMBER, parse, read, render
 
 ROOT = Path(__file__).resolve().parents[2]
 RECORD = ROOT / "docs" / "figures.json"
-UNCHECKED = ROOT / "docs" / "figures-unchecked.json"
 REFRESH = "python scripts/docs_figures.py"
 EXEMPT = {
     "equation": "constants and steps of a derivation or formula",
@@ -41,16 +42,18 @@ PENDING = "(to be measured)"  # in place of the number of a figure not recorded 
 INLINE = re.compile(r"<!--(?:" + "|".join(EXEMPT) + r")-->")  # one number exempt: `12<!--history-->`
 MARKER = re.compile(r"<!--#(?P<id>[\w\-]+(?:\.[\w\-]+)*)\.(?P<key>[\w\-]+)-->")
 REGION = re.compile(r"^<!--(?P<kind>figure|exempt) (?P<arg>[\w.\-]+)-->\n(?P<body>.*?)^<!--/(?P=kind)-->$", re.S | re.M)
-FENCE = re.compile(r"^```(?P<lang>\w*)\n.*?^```$", re.S | re.M)
+INLINE_CODE = re.compile(r"`(?:[^`\n]|\n(?!\n))*`")  # inline code may run onto the next line, not past a paragraph
+FENCE = re.compile(r"^(?P<indent>[ \t]*)```(?P<lang>\w*)\n.*?^(?P=indent)```$", re.S | re.M)  # in a list item too
 # not figures: equation/figure numbers, compounds (6-DOF, 12.5-ms, AVX-512), years, exit codes, link targets
 RULES = [
     re.compile(r"\b(?:Eqs?|Figs?)\.\s*\d+[a-c]?(?:\s*(?:[–\-]|,|and|via|/|or)\s*\d+[a-c]?)*"),
     re.compile(r"\d[\d.]*-(?=[A-Za-z])|(?<=[A-Za-z]-)\d+|(?<=[A-Za-z])\d+"),
-    re.compile(r"(?<![\d,.])(?:19[5-9]\d|20[0-4]\d)(?![\d,.])"),
+    re.compile(r"(?<![\d,.])(?:19[5-9]\d|20[0-4]\d)(?:-[01]\d(?:-[0-3]\d)?)?(?!\d|[,.]\d)"),  # years and dates
     re.compile(r"\bexit(?:s|\s+codes?)?\s*\(?\d+(?:(?:,\s*|\s+or\s+|\s+and\s+|\s+on\s+\w+,\s*)\d+)*"),  # exit codes
     re.compile(r"\]\([^)]*\)"),
     re.compile(r"<!--.*?-->", re.S),
     re.compile(r"^#+ .*$", re.M),
+    re.compile(r"^\s*\d+\.(?= )", re.M),  # an ordered list's item numbers
 ]
 
 
@@ -114,13 +117,13 @@ def scan(path: Path, root: Path = ROOT) -> tuple[list[Quote], list[Region], list
     figures = [(m.start(), m.end()) for m in REGION.finditer(text) if m["kind"] == "figure"]
     inside = lambda offset: any(a <= offset < b for a, b in spans)  # noqa: E731
     in_figure = lambda offset: any(a <= offset < b for a, b in figures)  # noqa: E731
-    code = [m.span() for m in re.finditer(r"`[^`\n]*`", text)]  # a marker in inline code is its syntax, shown
+    code = [m.span() for m in INLINE_CODE.finditer(text)]  # a marker in inline code is its syntax, shown
     for match in FENCE.finditer(text):
         if match["lang"] == "console" and not inside(match.start()):
             errors.append(f"{name}:{line(match.start())}: a console block that is no figure: put it in <!--figure ID--> ... <!--/figure-->")
         spans.append(match.span())
     masked = _mask(text, spans)
-    masked = _mask(masked, [m.span() for m in re.finditer(r"`[^`\n]*`", masked)])
+    masked = _mask(masked, [m.span() for m in INLINE_CODE.finditer(masked)])
     quotes = []
     for match in MARKER.finditer(text):
         if any(a <= match.start() < b for a, b in code):
@@ -210,7 +213,6 @@ def quote_errors(quote: Quote, record: dict) -> list[str]:
 def check(root: Path = ROOT, record: dict | None = None) -> list[str]:
     """Every error of the docs against the record; empty when every quote is true."""
     record = load_record(root / "docs" / "figures.json") if record is None else record
-    unchecked = json.loads((root / "docs" / "figures-unchecked.json").read_text()) if (root / "docs" / "figures-unchecked.json").exists() else {}
     errors = []
     for path in doc_files(root):
         quotes, regions, untied, form = scan(path, root)
@@ -220,13 +222,9 @@ def check(root: Path = ROOT, record: dict | None = None) -> list[str]:
         for region in regions:
             figure = record["figures"].get(region.figure)
             errors += region_errors(region, figure) if figure else [f"{region.file}:{region.line}: no figure {region.figure!r} in the record"]
-        allowed = set(unchecked.get(path.relative_to(root).as_posix(), []))
         for number in untied:
-            if number.key not in allowed:
-                errors.append(f"{number.file}:{number.line}: {number.printed} (after {number.context!r}) is tied to no figure: "
-                              "follow it with <!--#ID.KEY--> of a recorded figure, or put it in an <!--exempt REASON--> region")
-        stale = allowed - {n.key for n in untied}
-        errors += [f"{path.name}: figures-unchecked.json lists {key!r}, no longer in the text: prune it (--prune)" for key in sorted(stale)]
+            errors.append(f"{number.file}:{number.line}: {number.printed} (after {number.context!r}) is tied to no figure: "
+                          "follow it with <!--#ID.KEY--> of a recorded figure, or exempt it (<!--exempt REASON--> region, or <!--REASON--> after it)")
     return errors
 
 
@@ -259,9 +257,4 @@ def rewrite(root: Path = ROOT, record: dict | None = None) -> list[str]:
     return changed
 
 
-def untied_keys(root: Path = ROOT) -> dict[str, list[str]]:
-    """The untied numbers of every doc, as figures-unchecked.json lists them."""
-    return {path.relative_to(root).as_posix(): [n.key for n in scan(path, root)[2]] for path in doc_files(root)}
-
-
-__all__ = ["check", "rewrite", "scan", "untied_keys", "read", "REFRESH"]
+__all__ = ["check", "rewrite", "scan", "read", "REFRESH"]

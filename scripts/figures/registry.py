@@ -6,8 +6,9 @@ from __future__ import annotations
 from .campaigns import CAMPAIGNS
 from .derived import DERIVED_FIGURES
 from .design import DESIGN_FIGURES
-from .figure import EXPENSIVE, JSBSIM, QUICK, Figure, Step, grab
+from .figure import EXPENSIVE, JSBSIM, QUICK, Figure, Step, flat, grab
 from .inputs import INPUT_FIGURES
+from .signoff import SIGNOFF_FIGURES
 from .speed import SPEED_FIGURES
 
 REFERENCE = "configs/reference-1969.yaml"
@@ -36,19 +37,44 @@ def simulate(model: str, sets: str, name: str, *, groups: tuple[str, ...] = ()) 
     return Figure(f"simulate-{model}-{name}", model, (Step(command, shown=False),), values, groups)
 
 
+def simulate_json(name: str, model: str, sets, *, after: tuple[str, ...] = ()) -> Figure:
+    """Every number `tolerance simulate --json` prints for one vehicle (`sets` may read the record)."""
+    command = (lambda record: f"tolerance simulate {REFERENCE} --model {model} {sets(record)} --json") if callable(sets) \
+        else f"tolerance simulate {REFERENCE} --model {model} {sets} --json"  # fmt: skip
+    return Figure(f"simulate-{model}-{name}", model, (Step(command, shown=False),), lambda run: flat(run.json()), after=after)
+
+
+def _just_above(record: dict, figure: str, field: str) -> str:
+    """`--set` of a coefficient 0.1 % beyond a recorded critical value (the other one zero)."""
+    other = "cm0" if field == "cn0" else "cn0"
+    return f"--set asymmetry.{field}={record['figures'][figure]['values']['value'] * 1.001!r} --set asymmetry.{other}=0"
+
+
+def _tilt_table(run) -> dict[str, float]:
+    """The tilt table's extremes of linear / 6-DOF, the figures its text quotes."""
+    rows = [line.split("|")[1:-1] for line in run.outputs[-1].splitlines() if line.startswith("| ") and "---" not in line][1:]
+    ratio = {(r[0].strip(), r[1].strip()): float(r[5]) for r in rows}
+    tilt = [abs(v - 1) for (case, plane), v in ratio.items() if plane == "in" and case.startswith("I_x")]
+    inertia = [abs(v - 1) for (case, plane), v in ratio.items() if plane == "in" and case.startswith("I_z")]
+    return {"in_tilt_max": max(tilt), "in_inertia_max": max(inertia), "out_xz_plus": ratio[("I_xz = +0.5 % of I", "out")] - 1,
+            "out_xy_plus": ratio[("I_xy = +0.5 % of I", "out")] - 1}  # fmt: skip
+
+
 def _critical_console(run):
     text = run.outputs[0]
     return {"value": grab(text, r"\(analytical\): (\S+)"), "criterion": grab(text, r"max q\): (\S+)"),
             "runs": grab(text, r"(\d+) runs"), "criterion_vs_value": grab(text, r"\(([+\-]\S+) %\)") / 100}  # fmt: skip
 
 
-def _script(name: str, command: str, model: str, groups: tuple[str, ...] = ()) -> Figure:
-    return Figure(name, model, (Step(command),), lambda run: {}, groups, quoted="stdout")
+def _script(name: str, command: str, model: str, groups: tuple[str, ...] = (), timing_lines: tuple[str, ...] = ()) -> Figure:
+    return Figure(name, model, (Step(command),), lambda run: {}, groups, quoted="stdout", timing_lines=timing_lines)
 
 
 # The jsbsim.md agreement cases: (name, --set of the case)
 CASES = {"cn0-1e-4": "--set asymmetry.cn0=0.0001", "cn0-6e-4": "--set asymmetry.cn0=0.0006",
          "cm0-1e-3": "--set asymmetry.cn0=0 --set asymmetry.cm0=-0.001"}  # fmt: skip
+
+CL0_ONLY = "--set aero.table.0.cl0=2e-6 --set asymmetry.cn0=0 --set asymmetry.cg_offset_y_ft=0"  # a roll torque and no other asymmetry
 
 FIGURES: list[Figure] = [
     Figure("critical-console", "analytical", (Step(f"tolerance critical {REFERENCE} --plane in"),), _critical_console,
@@ -61,14 +87,26 @@ FIGURES: list[Figure] = [
     *(critical(plane, "sixdof", US76, name="-us1976") for plane in ("out",)),
     *(simulate("sixdof", sets, name, groups=(QUICK,) if name == "cn0-1e-4" else ()) for name, sets in CASES.items()),
     *(simulate("sixdof", f"{sets} {US76}", f"{name}-us1976") for name, sets in CASES.items()),
+    *(simulate(model, sets, name) for name, sets in CASES.items() for model in ("analytical", "linear")),
+    *(critical("out", model, "--set entry.roll_rate_rad_s=10", name="-p10") for model in ("linear", "sixdof")),
+    *(simulate(model, CL0_ONLY, "cl0") for model in ("analytical", "linear", "sixdof")),
+    *(critical("in", "analytical", f"--set entry.roll_rate_rad_s={p}", name=f"-p{p}") for p in (5, 35)),
+    simulate_json("bare", "analytical", "--set asymmetry.cn0=0 --set asymmetry.cg_offset_y_ft=0"),
+    simulate_json("just-critical-in", "analytical", lambda r: _just_above(r, "critical-in-analytical", "cn0"), after=("critical-in-analytical",)),
+    simulate_json("just-critical-out", "analytical", lambda r: _just_above(r, "critical-out-analytical", "cm0"), after=("critical-out-analytical",)),
     *(simulate("jsbsim", sets, name, groups=(JSBSIM,)) for name, sets in CASES.items()),
     *(simulate("jsbsim", f"{sets} {US76}", f"{name}-us1976", groups=(JSBSIM,)) for name, sets in CASES.items()),
     _script("paper-table", "python scripts/paper_table.py", "analytical"),
     _script("model-table", "python scripts/model_table.py", "analytical and sixdof"),
     _script("coverage-table", "python -m tests.unit.test_multifidelity", "synthetic screen and truth (no roll model)"),
-    _script("fault-table", "python scripts/fault_table.py", "analytical (small campaigns)", (EXPENSIVE,)),
+    Figure("tilt-table", "linear, analytical and sixdof (critical searches with a tilt)", (Step("python scripts/tilt_agreement.py"),),
+           _tilt_table, quoted="stdout"),  # fmt: skip
+    _script("sequential-table", "python -m tests.unit.test_sequential", "synthetic screen and truth (no roll model)", (EXPENSIVE,)),
+    _script("fault-table", "python scripts/fault_table.py", "analytical (small campaigns)", (EXPENSIVE,),
+            (r"seconds", r"slowest")),  # the seconds and peak memory of a refusal depend on the machine
     *CAMPAIGNS,
     *DESIGN_FIGURES,
+    *SIGNOFF_FIGURES,
     *SPEED_FIGURES,
     *DERIVED_FIGURES,
     *INPUT_FIGURES,

@@ -4,8 +4,9 @@ instruction set (docs/figures.json, `machine`)."""
 
 from __future__ import annotations
 
+import re
 
-from .figure import SPEED, Figure, Step, flat, timings
+from .figure import DERIVED, SPEED, Figure, Step, flat, timings
 
 BASELINE, FULL = "configs/baseline-tolerances.yaml", "configs/full-tolerances.yaml"
 
@@ -29,6 +30,17 @@ def _startup(name: str, command: str, repeats: int = 5) -> Figure:
     return Figure(name, "none (start-up)", steps, lambda run: {"wall_s": min(run.walls)}, (SPEED,), timing=True)
 
 
+def _tilt_cost(run) -> dict[str, float]:
+    """CPU microseconds a vehicle of the linear and analytical models, with and without a tilt."""
+    found = re.findall(r"^(\w+), (none|tilt[^:]*): ([\d.]+) us", run.outputs[-1], flags=re.M)
+    return {f"{name}_{'none' if label == 'none' else 'tilt'}_us": float(us) for name, label, us in found}
+
+
+def _machine(run) -> dict[str, float]:
+    """The cores of the machine the bench ran on, as its record says (the speed table names it)."""
+    return {"cores": run.record["figures"]["speed-bench"]["machine"]["cores"]}
+
+
 SPEED_FIGURES: list[Figure] = [
     Figure("speed-bench", "every model", (Step("tolerance bench --json", shown=False),),
            lambda run: flat(run.json()) | {"point_mass_us": 1e6 / run.json()["point_mass_trajectories_per_s"]},
@@ -38,6 +50,12 @@ SPEED_FIGURES: list[Figure] = [
          {"NUMBA_CACHE_DIR": "numba-cache-empty"}),  # relative: in the fresh scratch directory, a cold cache
     _run("speed-baseline-1m", "linear screen, sixdof truth", f"tolerance run {BASELINE} --samples 1000000 --jobs 2", report=True),
     _run("speed-full-1m", "analytical screen (every vehicle its own trajectory)", f"tolerance run {FULL} --samples 1000000 --jobs 2"),
+    _run("speed-signoff", "linear screen, sixdof truth (truth_samples: auto)",
+         "tolerance run configs/drawing-as-limits.yaml --set models.screen=linear --set models.truth=sixdof "
+         "--set models.truth_samples=auto --jobs 2"),  # fmt: skip
+    Figure("speed-tilt-cost", "linear and analytical (one shared trajectory, one thread)",
+           (Step("python scripts/tilt_cost.py", shown=False, env={"NUMBA_NUM_THREADS": "1"}),), _tilt_cost, (SPEED,), timing=True),
     _startup("speed-help", "tolerance --help"),
+    Figure("speed-machine", "none (the machine of the bench's record)", (), _machine, (DERIVED,), after=("speed-bench",)),
     _startup("speed-validate", "tolerance validate configs/baseline-tolerances.yaml"),
 ]

@@ -8,3 +8,6 @@ DELTA_P_MAX_Q_RAD_S = 33.0  # roll-rate change by max q of a vehicle just locked
 CN0_CRITICAL = 0.000260  # in-plane critical trim asymmetry (c.g. offset along y)
 CM0_CRITICAL = -0.000520  # out-of-plane critical trim asymmetry
 OUT_OVER_IN = 2.0  # |C_m0 critical| / C_n0 critical
+CN0_CRITICAL_SIXDOF = 0.000290  # the paper's 6-DOF critical C_n0 (its Fig. 5 case): quoted, not held (docs/reference-vehicle.md)
+CM0_CRITICAL_SIXDOF = -0.000580  # the paper's 6-DOF critical C_m0: quoted, not held (as above)
+DELTA0_CRITICAL_DEG = 0.715  # the paper's critical in-plane trim angle delta'_0 (Eq. 23), deg (scripts/paper_table.py)

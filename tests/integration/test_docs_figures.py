@@ -37,8 +37,7 @@ def copy_docs(tmp_path: Path) -> Path:
     (tmp_path / "docs").mkdir()
     for path in quotes.doc_files():
         shutil.copy(path, tmp_path / path.relative_to(ROOT))
-    for name in ("figures.json", "figures-unchecked.json"):
-        shutil.copy(ROOT / "docs" / name, tmp_path / "docs" / name)
+    shutil.copy(ROOT / "docs" / "figures.json", tmp_path / "docs" / "figures.json")
     return tmp_path
 
 
@@ -126,6 +125,17 @@ def test_exempt_text_needs_a_stated_reason(tmp_path):
     exempt = lambda t: t + "\n<!--exempt convenient-->\nIt takes 4.2 s.\n<!--/exempt-->\n"  # noqa: E731
     (error,) = new_errors(tmp_path, "docs/physics.md", exempt)
     assert "exempt reason 'convenient'" in error
+
+
+def test_one_number_is_exempt_only_with_a_stated_reason(tmp_path):
+    (error,) = new_errors(tmp_path, "docs/physics.md", lambda t: t + "\nIt took 4.2<!--history--> s, then 5.3<!--convenient--> s.\n")
+    assert "5.3 (after" in error and "tied to no figure" in error
+
+
+def test_a_marker_inside_an_exempt_region_is_still_checked(tmp_path):
+    region = "\n<!--exempt equation-->\nT = 3.44 σ; 99,999<!--#config-baseline.samples--> vehicles.\n<!--/exempt-->\n"
+    (error,) = new_errors(tmp_path, "docs/physics.md", lambda t: t + region)
+    assert "99,999<!--#config-baseline.samples-->: the record has 100000" in error
 
 
 @given(st.floats(min_value=1e-12, max_value=1e9), st.sampled_from(["0.00415", "100,000", "3.3·10⁻⁵", "2.600115e-04",
