@@ -128,7 +128,7 @@ def mixed_directories(tmp: Path, tries: int) -> tuple[int, int, int]:
 def fault_list(tmp: Path) -> tuple[int, int, list[str]]:
     """The review's list of inputs and states that gave tracebacks: (tracebacks, cases, failures)."""
     done_dir = tmp / "done"
-    cli("run", campaign(tmp, "done.yaml"), "--out", done_dir)
+    cli("run", campaign(tmp, "done.yaml"), "--out", done_dir, "--keep-chunks")
     int_hash = tmp / "int-hash"
     shutil.copytree(done_dir, int_hash)
     manifest = json.loads((int_hash / "manifest.json").read_text())
