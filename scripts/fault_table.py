@@ -115,7 +115,8 @@ def mixed_directories(tmp: Path, tries: int) -> tuple[int, int, int]:
     path = campaign(tmp, samples=12 * BLOCK)
     for k in range(tries):
         out = tmp / f"shared{k}"
-        procs = [subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out), "--seed", str(s)],
+        procs = [subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out), "--seed", str(s),
+                                   "--keep-chunks"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for s in (1, 2)]  # fmt: skip
         codes = [p.wait() for p in procs]
         both_ran += int(codes == [0, 0])
