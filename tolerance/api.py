@@ -24,7 +24,7 @@ from functools import cached_property
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from tolerance.answers import AllocationResult, SensitivityResult, allocate, sensitivity
+from tolerance.answers import AllocationResult, SensitivityResult, allocate, json_ready, sensitivity
 from tolerance.design import design_study as design
 from tolerance.models.registry import DEFAULT_MODEL
 from tolerance.specs.errors import SpecError
@@ -38,7 +38,7 @@ if TYPE_CHECKING:
     from tolerance.specs.loading import Overrides
     from tolerance.specs.vehicle import VehicleConfig
 
-__all__ = ["Campaign", "Run", "Simulation", "allocate", "critical", "design", "open_run", "report", "sensitivity",
+__all__ = ["Campaign", "Run", "Simulation", "allocate", "critical", "design", "json_ready", "open_run", "report", "sensitivity",
            "simulate", "verdict", "vehicle"]
 
 def vehicle(config: str | Path | VehicleConfig, overrides: Overrides | None = None) -> VehicleConfig:
@@ -52,7 +52,7 @@ def vehicle(config: str | Path | VehicleConfig, overrides: Overrides | None = No
         for path_value in override_pairs(overrides):
             set_path(values, *path_value)
         return build(VehicleConfig, values, "vehicle config") if overrides else config
-    from tolerance.specs.campaign import is_campaign
+    from tolerance.specs.campaign_file import is_campaign
 
     data = read_yaml(config)
     if is_campaign(data):
@@ -79,7 +79,7 @@ class Campaign:
     @classmethod
     def from_yaml(cls, path: str | Path, overrides: Overrides | None = None) -> Campaign:
         """The campaign file at `path`; a vehicle config is refused in one line."""
-        from tolerance.specs.campaign import is_campaign
+        from tolerance.specs.campaign_file import is_campaign
         from tolerance.specs.loading import read_yaml
 
         data = read_yaml(path)
@@ -99,7 +99,7 @@ class Campaign:
 
     @classmethod
     def _resolved(cls, data: dict, path: Path, pairs: tuple) -> Campaign:
-        from tolerance.specs.campaign import resolve_campaign
+        from tolerance.models.campaigns import resolve_campaign
 
         spec, resolved = resolve_campaign(data, path, pairs)
         return cls(spec, resolved, copy.deepcopy(data), path, pairs)  # the caller's dict may change later
@@ -116,7 +116,7 @@ class Campaign:
 
     @property
     def vehicle_path(self) -> Path:
-        from tolerance.specs.campaign import vehicle_file
+        from tolerance.specs.campaign_file import vehicle_file
 
         return vehicle_file(self.path, self.spec)
 
@@ -124,10 +124,13 @@ class Campaign:
         """What `tolerance validate` says of a valid campaign: `screen_blind_to` the fields its
         screen leaves out, the truth giving the answer (tolerance.models.represented);
         `cannot_pass` why its fixed truth budget cannot pass the gate, else None
-        (tolerance.specs.budget.budget_note)."""
+        (tolerance.specs.budget.budget_note). SpecError when the run would need more memory
+        than the machine has (a run checks it again with its --jobs)."""
         from tolerance.models.represented import blind_screen
         from tolerance.specs.budget import budget_note
+        from tolerance.specs.limits import check_memory
 
+        check_memory(self.spec, self.vehicle)
         gate = self.spec.gate
         need, cannot = budget_note(self.spec)
         return {
@@ -304,16 +307,3 @@ def critical(config: str | Path | VehicleConfig, plane: str, model: str = DEFAUL
     check_vehicle_memory(chosen, GRID)
     check_vehicle(get_model(model), chosen)  # no field the model would leave out
     return critical_asymmetry(chosen, plane, evaluator(model, chosen))
-
-
-def json_ready(value):
-    """Nested dicts and lists with NaN and inf as None (JSON has neither)."""
-    import math
-
-    if isinstance(value, dict):
-        return {k: json_ready(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_ready(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):  # numpy's floating types are floats too
-        return None
-    return value

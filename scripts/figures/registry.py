@@ -50,16 +50,6 @@ def _just_above(record: dict, figure: str, field: str) -> str:
     return f"--set asymmetry.{field}={record['figures'][figure]['values']['value'] * 1.001!r} --set asymmetry.{other}=0"
 
 
-def _tilt_table(run) -> dict[str, float]:
-    """The tilt table's extremes of linear / 6-DOF, the figures its text quotes."""
-    rows = [line.split("|")[1:-1] for line in run.outputs[-1].splitlines() if line.startswith("| ") and "---" not in line][1:]
-    ratio = {(r[0].strip(), r[1].strip()): float(r[5]) for r in rows}
-    tilt = [abs(v - 1) for (case, plane), v in ratio.items() if plane == "in" and case.startswith("I_x")]
-    inertia = [abs(v - 1) for (case, plane), v in ratio.items() if plane == "in" and case.startswith("I_z")]
-    return {"in_tilt_max": max(tilt), "in_inertia_max": max(inertia), "out_xz_plus": ratio[("I_xz = +0.5 % of I", "out")] - 1,
-            "out_xy_plus": ratio[("I_xy = +0.5 % of I", "out")] - 1}  # fmt: skip
-
-
 def _critical_console(run):
     text = run.outputs[0]
     return {"value": grab(text, r"\(analytical\): (\S+)"), "criterion": grab(text, r"max q\): (\S+)"),
@@ -98,9 +88,9 @@ FIGURES: list[Figure] = [
     *(simulate("jsbsim", f"{sets} {US76}", f"{name}-us1976", groups=(JSBSIM,)) for name, sets in CASES.items()),
     _script("paper-table", "python scripts/paper_table.py", "analytical"),
     _script("model-table", "python scripts/model_table.py", "analytical and sixdof"),
+    _script("tilt-agreement", "python scripts/tilt_agreement.py", "linear, analytical and sixdof", (EXPENSIVE,)),
+    _script("tilt-damping", "python scripts/tilt_agreement.py --damping", "analytical and sixdof", (EXPENSIVE,)),
     _script("coverage-table", "python -m tests.unit.test_multifidelity", "synthetic screen and truth (no roll model)"),
-    Figure("tilt-table", "linear, analytical and sixdof (critical searches with a tilt)", (Step("python scripts/tilt_agreement.py"),),
-           _tilt_table, quoted="stdout"),  # fmt: skip
     _script("sequential-table", "python -m tests.unit.test_sequential", "synthetic screen and truth (no roll model)", (EXPENSIVE,)),
     _script("fault-table", "python scripts/fault_table.py", "analytical (small campaigns)", (EXPENSIVE,),
             (r"seconds", r"slowest")),  # the seconds and peak memory of a refusal depend on the machine

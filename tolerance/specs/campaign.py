@@ -3,51 +3,27 @@
 A campaign file names a vehicle config (relative to itself), optional `set` overrides of that
 vehicle, and tolerances keyed by the dotted path of the field they perturb (see
 tolerance.specs.distributions). Everything a user can get wrong is checked here, on the
-fields; `check_against_vehicle` checks the paths against the vehicle, and `load_campaign`
-reads both files and applies `--set` overrides.
+fields; tolerance.specs.support checks the paths and the tolerances' ranges against the
+vehicle, tolerance.specs.campaign_file reads the file, and tolerance.models.campaigns'
+`load_campaign` does both with the models' checks.
 """
 
 from __future__ import annotations
 
-import copy
-import math
 import re
-import warnings
-from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
-from tolerance.specs.distributions import (
-    Fixed,
-    LogNormal,
-    Normal,
-    Polar,
-    Rayleigh,
-    ScalarDist,
-    Tolerance,
-    TruncNormal,
-    Uniform,
-    support,
-)
-from tolerance.specs.loading import (
-    Overrides,
-    SpecError,
-    build,
-    did_you_mean,
-    flatten,
-    override_pairs,
-    read_yaml,
-    set_path,
-)
+from tolerance.specs.distributions import Fixed, LogNormal, Normal, Rayleigh, ScalarDist, TruncNormal, Uniform
+from tolerance.specs.tolerances import Polar, Tolerance, holds_distributions
 from tolerance.specs.external import EXTERNAL_MODEL, ExternalModelSpec
-from tolerance.specs.vehicle import Name, Spec, VehicleConfig, field_limits, numeric_fields
+from tolerance.specs.vehicle import Name, Spec
 
 __all__ = [
     "SEED_BLOCK", "CampaignSpec", "Correlation", "Fixed", "Gate", "Importance", "LogNormal", "Normal", "Polar",
     "Models", "Rayleigh", "ScalarDist", "TableSpec", "Tolerance", "TruncNormal", "Uniform",
-    "check_against_vehicle", "is_campaign", "load_campaign", "resolve_campaign", "vehicle_file",
 ]  # fmt: skip
 
 # Samples are drawn in blocks of this many, block b from SeedSequence(seed).spawn child b:
@@ -58,6 +34,8 @@ MAX_SOBOL_SAMPLES = 2**30  # scipy's Sobol with its default 30 bits
 # Largest asymmetry of a "symmetric" correlation matrix written by hand (rounding only).
 SYMMETRY_TOLERANCE = 1e-12
 
+# The estimators a campaign's `method` names (tolerance.campaign.designs registers more).
+METHODS = {"monte_carlo": "`samples` plain draws", "importance": "adaptive importance sampling of lock-in"}
 # Numeric per-vehicle figures of the outcome table (tolerance.models.outcome) that a limit can bound.
 LIMITABLE = ("max_load_factor_g", "delta_p_max_q_rad_s", "p_max_q_rad_s", "ratio_max_q", "dwell_s")
 DOTTED_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
@@ -109,7 +87,7 @@ class Correlation(Spec):
 class Models(Spec):
     """Which roll model runs on every sample (the screen) and at which fidelity the probability
     is reported (the truth, run on `truth_samples` of them; tolerance.campaign.multifidelity).
-    Names are those of the model registry (tolerance.models), checked by check_against_vehicle;
+    Names are those of the model registry (tolerance.models), checked by tolerance.models.campaigns.check_against_vehicle;
     `external` describes the simulation that the name `external` runs (docs/external-models.md),
     its `folder` relative to the campaign file (load_campaign makes it absolute)."""
 
@@ -242,13 +220,21 @@ class CampaignSpec(Spec):
     )
     correlation: Correlation | None = None
     models: Models = Field(default_factory=Models)
-    method: Literal["monte_carlo", "importance"] = Field(
-        "monte_carlo", description="monte_carlo: `samples` plain draws; importance: adaptive importance sampling of lock-in"
+    method: str = Field(
+        "monte_carlo", description="; ".join(f"{name}: {text}" for name, text in METHODS.items()),
+        json_schema_extra=lambda schema: schema.update(enum=list(METHODS)),
     )
     importance: Importance = Field(default_factory=Importance)
     limits: dict[str, float] = Field(default_factory=dict, description="outcome column -> threshold; event: value > threshold")
     tables: list[TableSpec] = Field(default_factory=list)
     gate: Gate = Field(default_factory=Gate)
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, method: str) -> str:
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {', '.join(METHODS)}, got {method!r}")
+        return method
 
     @field_validator("set")
     @classmethod
@@ -281,8 +267,7 @@ class CampaignSpec(Spec):
         owner: dict[str, str] = {SAMPLE_ID: "(the sample id)"}
         for key, dist in tolerances.items():
             _check_path(key, "tolerance key")
-            columns = Polar.fields(key) + Polar.info_columns(key) if isinstance(dist, Polar) else (key,)
-            for column in columns:
+            for column in dist.columns(key):
                 if column in owner:
                     raise ValueError(f"`{column}` is perturbed by both `{owner[column]}` and `{key}`")
                 owner[column] = key
@@ -297,8 +282,8 @@ class CampaignSpec(Spec):
         for path in correlation.paths:
             if path not in tolerances:
                 raise ValueError(f"paths: `{path}` is not a tolerance key (keys: {', '.join(tolerances)})")
-            if isinstance(tolerances[path], Polar):
-                raise ValueError(f"paths: `{path}` is a polar tolerance; only scalar tolerances can be correlated")
+            if not tolerances[path].correlatable:
+                raise ValueError(f"paths: `{path}` is a {tolerances[path].dist} tolerance; only scalar tolerances can be correlated")
         return correlation
 
     @model_validator(mode="before")
@@ -365,7 +350,7 @@ class CampaignSpec(Spec):
     @property
     def perturbed_fields(self) -> tuple[str, ...]:
         """Vehicle fields the campaign samples, in tolerance order (polar keys expanded)."""
-        return tuple(f for key in self.tolerances for f, _ in _field_rules(key, self.tolerances[key]))
+        return tuple(f for key, dist in self.tolerances.items() for f in dist.fields(key))
 
     @property
     def sampled_columns(self) -> tuple[str, ...]:
@@ -379,257 +364,12 @@ class CampaignSpec(Spec):
 
     def column_of(self, path: str) -> str:
         """The sampled column a table path bins: a polar key's radius, else the path itself."""
-        if isinstance(self.tolerances.get(path), Polar):
-            return Polar.info_columns(path)[0]
-        return path
+        dist = self.tolerances.get(path)
+        return path if dist is None else dist.binned_column(path)
 
 
-def _field_rules(key: str, dist: Any) -> list[tuple[str, str]]:
-    """(vehicle field, rule key) pairs of one tolerance."""
-    return [(f, key) for f in Polar.fields(key)] if isinstance(dist, Polar) else [(key, key)]
+holds_distributions(CampaignSpec)  # a distribution registered later is a tolerance too
 
 
 def _sampled_columns(tolerances: dict[str, Any]) -> tuple[str, ...]:
-    columns = [SAMPLE_ID]
-    for key, dist in tolerances.items():
-        columns += list(Polar.fields(key) + Polar.info_columns(key)) if isinstance(dist, Polar) else [key]
-    return tuple(columns)
-
-
-def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
-    """Raise SpecError naming the campaign path when a model is not registered, or a `set` or
-    tolerance path is not a numeric field of `vehicle` or is a field that takes no per-vehicle value,
-    or one the answer's model does not represent (tolerance.models.represented.check_campaign).
-
-    Table and correlation paths refer to tolerances (checked by CampaignSpec), so they are
-    covered by the tolerance check.
-    """
-    from tolerance.models.fields import check_per_vehicle  # the rule of which fields take per-vehicle values
-    from tolerance.models.represented import check_campaign  # light: no model imported
-
-    _check_models(campaign)
-    fields = numeric_fields(vehicle)
-
-    def missing(where: str, path: str) -> SpecError:
-        hint = did_you_mean(path, list(fields))
-        return SpecError(f"`{where}`: `{path}` is not a numeric field of vehicle {vehicle.name!r}{hint}")
-
-    for path in campaign.set:
-        if path not in fields:
-            raise missing(f"set.{path}", path)
-    notes = []
-    for key, dist in campaign.tolerances.items():
-        for field, _ in _field_rules(key, dist):
-            if field not in fields:
-                raise missing(f"tolerances.{key}", field)
-            try:
-                check_per_vehicle(vehicle, field)
-            except SpecError as exc:
-                raise SpecError(f"`tolerances.{key}`: {exc}") from None
-            if not isinstance(dist, Polar):
-                notes.append(_check_support(key, dist, field_limits(vehicle, field)))
-    check_campaign(campaign, vehicle)  # no field its answer's model would leave out
-    notes = [note for note in notes if note] + _check_inertias(campaign, vehicle)
-    if notes:  # one warning, from one place: shown once however often the campaign is checked
-        warnings.warn("tolerances that can cross a constraint (probability per sample; a sample that does is "
-                      "refused when drawn): " + "; ".join(notes), SupportWarning, stacklevel=1)  # fmt: skip
-
-
-def _check_models(campaign: CampaignSpec) -> None:
-    """The screen and truth are registered models (the registry is imported only here)."""
-    from tolerance.models import model_names
-
-    names = model_names()
-    for field in ("screen", "truth"):
-        name = getattr(campaign.models, field)
-        if name is not None and name not in names:
-            hint = did_you_mean(name, names, n=1)
-            raise SpecError(f"`models.{field}`: unknown model {name!r}{hint}; choose one of: {', '.join(names)}")
-
-
-# A tolerance that can cross a field's constraint is accepted, with a warning that states the
-# probability, when that takes more than this many standard deviations (normal scores) of its
-# distributions; the samples that do cross are refused when the batch is made (make_batch).
-CROSSING_SIGMA = 8.0
-LOG_CROSSING = math.log(0.5 * math.erfc(CROSSING_SIGMA / math.sqrt(2.0)))  # ln P(Z > 8) = ln(6.2e-16)
-# Below this probability per sample a crossing goes unmentioned: a campaign of 10^12 samples
-# would draw one in fewer than 1 of 10^8 such campaigns (a sample that does is still refused).
-LOG_UNMENTIONED = math.log(1e-20)
-
-
-class SupportWarning(UserWarning):
-    """A tolerance can cross a constraint of its field, with a stated, negligible probability."""
-
-
-def _log_beyond(dist: Any, x: float | np.ndarray, above: bool) -> np.ndarray:
-    """ln P(X > x) (above) or ln P(X < x) of a scalar tolerance, X as tolerance.campaign.sampling
-    draws it (the same scipy distributions); logs, so that far tails do not underflow."""
-    from scipy import stats  # here: validating most campaigns needs no scipy.stats (a second to import)
-
-    x = np.asarray(x, dtype=float)
-    if isinstance(dist, Fixed):
-        return np.where(dist.value > x if above else dist.value < x, 0.0, -math.inf)
-    if isinstance(dist, Normal):
-        frozen = stats.norm(dist.mean, dist.std)
-    elif isinstance(dist, TruncNormal):
-        frozen = stats.truncnorm((dist.low - dist.mean) / dist.std, (dist.high - dist.mean) / dist.std, dist.mean, dist.std)
-    elif isinstance(dist, Uniform):
-        frozen = stats.uniform(dist.low, dist.high - dist.low)
-    elif isinstance(dist, LogNormal):
-        frozen = stats.lognorm(s=dist.sigma, scale=dist.median)
-    else:
-        frozen = stats.rayleigh(scale=dist.scale)
-    return frozen.logsf(x) if above else frozen.logcdf(x)
-
-
-def _crossing(where: str, what: str, log_p: float, bound: bool = False) -> str | None:
-    """Refuse a constraint crossed with a probability above e^LOG_CROSSING; else, when it can be
-    crossed with a probability above e^LOG_UNMENTIONED, the note for the warning: what, and the
-    probability (or a bound on it)."""
-    if log_p <= LOG_UNMENTIONED:  # -inf too: never crossed
-        return None
-    exponent = log_p / math.log(10.0)
-    text = ("at most " if bound else "") + f"{10 ** (exponent - math.floor(exponent)):.1f}e{math.floor(exponent)}"
-    if log_p > LOG_CROSSING:
-        raise SpecError(
-            f"`{where}`: {what} with probability {text}, more than the {math.exp(LOG_CROSSING):.1g} "
-            f"({CROSSING_SIGMA:g} sigma) accepted; use a narrower tolerance, or a lognormal, truncnormal or uniform within the range"
-        )
-    return f"{what}: {text}"
-
-
-def _check_support(key: str, dist: Any, limits: tuple[float, bool, float, bool]) -> str | None:
-    """The values the distribution takes must satisfy the field's own constraints, but for a
-    share of at most e^LOG_CROSSING (then the note of `_crossing`)."""
-    low, low_in, high, high_in = limits
-    lo, lo_taken, hi, hi_taken = support(dist)
-    if lo < low or (lo == low and lo_taken and not low_in) or hi > high or (hi == high and hi_taken and not high_in):
-        allowed = f"{'[' if low_in else '('}{low}, {high}{']' if high_in else ')'}"
-        log_p = np.logaddexp(_log_beyond(dist, low, above=False) if lo <= low else -math.inf,
-                             _log_beyond(dist, high, above=True) if hi >= high else -math.inf)  # fmt: skip
-        return _crossing(f"tolerances.{key}", f"`{key}` ({dist.dist}) outside {allowed}", float(log_p))
-    return None
-
-
-def _check_inertias(campaign: CampaignSpec, vehicle: VehicleConfig) -> list[str]:
-    """I_x < I (and the yaw inertia) for every sampled vehicle (the MassProperties rule), but
-    for a share of at most e^LOG_CROSSING (then the notes of `_crossing`). The share is bounded
-    by P(I_x > c) + P(I < c) at the best c between the two (on a grid), whatever their
-    correlation."""
-    fields = numeric_fields(vehicle)
-    roll_path = "mass.roll_inertia_slug_ft2"
-
-    def dist_of(path: str) -> Any:
-        return campaign.tolerances.get(path) or Fixed(dist="fixed", value=fields[path])
-
-    roll, notes = dist_of(roll_path), []
-    for path in ("mass.pitch_inertia_slug_ft2", "mass.yaw_inertia_slug_ft2"):
-        lateral = dist_of(path) if path in fields else None
-        if lateral is None or support(roll)[2] < support(lateral)[0]:
-            continue
-        grid = np.linspace(fields[roll_path], fields[path], 2001)
-        log_p = np.logaddexp(_log_beyond(roll, grid, above=True), _log_beyond(lateral, grid, above=False)).min()
-        notes.append(_crossing("tolerances", f"I_x reaching `{path}` (Eq. 18 needs I > I_x)", float(log_p), bound=True))
-    return [note for note in notes if note]
-
-
-def _apply_override(data: dict[str, Any], path: str, value: Any) -> None:
-    """`--set` into the campaign; `tolerances.` and `set.` keys themselves contain dots."""
-    head, _, rest = path.partition(".")
-    if head not in ("tolerances", "set") or not rest:
-        set_path(data, path, value)
-        return
-    group = data.setdefault(head, {})
-    if not isinstance(group, dict):
-        raise SpecError(f"--set {path}: `{head}` is a value, not a group of fields")
-    if head == "set":
-        group[rest] = value
-        return
-    matches = [k for k in group if rest == k or rest.startswith(f"{k}.")]
-    key = max(matches, key=len) if matches else None
-    if key is None and not isinstance(value, dict):
-        raise SpecError(
-            f"--set {path}: no tolerance `{rest}` to change; to add one give the whole rule, "
-            f"e.g. --set 'tolerances.{rest}={{dist: normal, mean: 0, std: 1}}'"
-        )
-    if key is None or key == rest:
-        group[rest] = value
-    elif not isinstance(group[key], dict):
-        raise SpecError(f"--set {path}: tolerance `{key}` is a value, not a group of fields")
-    else:
-        set_path(group[key], rest[len(key) + 1 :], value)
-
-
-def _refuse_vehicle_fields(data: dict[str, Any], path: Path) -> None:
-    """A vehicle's section given at the top of a campaign (`--set asymmetry.cn0=...` on a
-    campaign command) is said as such, with the campaign's two ways to give it."""
-    for key in data:
-        if key not in CampaignSpec.model_fields and key in VehicleConfig.model_fields:
-            field, value = next(iter(flatten(data[key], key).items()))
-            shown = f"{field}={value}" if isinstance(value, (int, float)) else f"{field}=VALUE"
-            raise SpecError(
-                f"invalid campaign {path}: `{field}` is a field of the vehicle, not of the campaign: in a campaign, give it "
-                f"one value with `set.{field}` (--set set.{shown}) or a distribution with `tolerances.{field}`"
-            )
-
-
-def is_campaign(data: dict[str, Any]) -> bool:
-    """Whether a config file's contents are a campaign: it names its vehicle file or has
-    tolerances, fields a vehicle config does not have."""
-    return "vehicle" in data or "tolerances" in data
-
-
-def vehicle_file(path: str | Path, campaign: CampaignSpec) -> Path:
-    """The vehicle config file of the campaign read from `path` (`vehicle` is relative to it)."""
-    vehicle_path = Path(campaign.vehicle).expanduser()
-    return vehicle_path if vehicle_path.is_absolute() else Path(path).parent / vehicle_path
-
-
-def _external_folder_resolved(path: Path, campaign: CampaignSpec) -> CampaignSpec:
-    """The campaign with models.external's folder made absolute from the campaign file's."""
-    external = campaign.models.external
-    if external is None:
-        return campaign
-    models = campaign.models.model_copy(update={"external": external.located(path.parent)})
-    return campaign.model_copy(update={"models": models})
-
-
-def load_campaign(path: str | Path, overrides: Overrides | None = ()) -> tuple[CampaignSpec, VehicleConfig]:
-    """Read a campaign file and its vehicle; apply `--set` overrides, then the campaign's `set`.
-
-    Parameters
-    ----------
-    path : campaign YAML file.
-    overrides : 'dotted.path=value' strings into the campaign, e.g. 'samples=1000',
-        'tolerances.asymmetry.cn0.std=0.0002', 'set.entry.roll_rate_rad_s=13', or a mapping
-        {dotted path: value} (tolerance.specs.loading.override_pairs).
-
-    Returns
-    -------
-    (campaign, vehicle) : the vehicle with the campaign's `set` applied, checked against the
-        campaign by `check_against_vehicle`, and the run's memory estimate against the machine
-        (tolerance.specs.limits). Raises SpecError naming the field otherwise.
-    """
-    return resolve_campaign(read_yaml(path), Path(path), overrides)
-
-
-def resolve_campaign(data: dict[str, Any], path: Path, overrides: Overrides | None = ()) -> tuple[CampaignSpec, VehicleConfig]:
-    """load_campaign of a campaign's contents `data` (not changed) as if read from `path`: its
-    `vehicle` and models.external's folder are relative to path's folder, and messages name it."""
-    data = copy.deepcopy(data)
-    for path_value in override_pairs(overrides):
-        _apply_override(data, *path_value)
-    _refuse_vehicle_fields(data, path)
-    campaign = _external_folder_resolved(path, build(CampaignSpec, data, f"campaign {path}"))
-    from tolerance.specs.limits import check_memory  # it imports this module
-
-    vehicle_path = vehicle_file(path, campaign)
-    base = build(VehicleConfig, read_yaml(vehicle_path), f"vehicle config {vehicle_path}")
-    check_against_vehicle(campaign, base)
-    # Applied to the full dump so that fields left at their defaults in the file can be set too.
-    values = base.model_dump()
-    for field, value in campaign.set.items():
-        set_path(values, field, value)
-    vehicle = build(VehicleConfig, values, f"vehicle config {vehicle_path} with the campaign's `set`")
-    check_memory(campaign, vehicle)
-    return campaign, vehicle
+    return (SAMPLE_ID, *(column for key, dist in tolerances.items() for column in dist.columns(key)))

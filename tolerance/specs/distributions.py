@@ -1,4 +1,5 @@
-"""Tolerance distributions: what a campaign draws for one vehicle field (or a 2-D offset).
+"""Tolerance distributions: what a campaign draws for one vehicle field (the 2-D offset and the
+registry of rules: tolerance.specs.tolerances).
 
 A tolerance is keyed in the campaign by the dotted path of the field it perturbs; `dist`
 picks the model. Scalar distributions perturb one field; `polar` perturbs a pair of fields
@@ -14,10 +15,10 @@ docs/physics.md, "Tolerance practice").
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 from scipy import special
 
 from tolerance.specs.vehicle import Positive, Spec
@@ -26,19 +27,50 @@ from tolerance.specs.vehicle import Positive, Spec
 MAX_TRUNCATION_SIGMA = 30.0
 
 
-class Scalar(Spec):
-    """A distribution of one field: one uniform dimension of the campaign's design, and one
-    standard-normal coordinate of the importance sampler's space, u = Phi(z)."""
+# Uniforms are kept in [U_MIN, U_MAX] so that every inverse CDF is finite (tolerance.campaign.sampling).
+U_MIN = 2.0**-53
+U_MAX = 1.0 - 2.0**-53
+ENDS = np.array([U_MIN, U_MAX])
 
-    @staticmethod
-    def uniform_labels(key: str) -> tuple[str, ...]:
+
+class Distribution(Spec):
+    """What every tolerance rule owns: the vehicle fields it perturbs and the columns it adds,
+    its dimensions in the campaign's uniform design and in the importance sampler's
+    standard-normal space, the draw from its uniforms, and its width. A new scalar distribution
+    is a Scalar subclass with a `dist` literal, given to tolerance.specs.tolerances.register_distribution;
+    nothing else changes."""
+
+    correlatable: ClassVar[bool] = True  # takes part in the Gaussian copula (one uniform dimension)
+    varies: ClassVar[bool] = True  # draws more than one value: a sample, not a constant
+
+    def fields(self, key: str) -> tuple[str, ...]:
+        """The vehicle fields the rule `key` perturbs."""
+        return (key,)
+
+    def columns(self, key: str) -> tuple[str, ...]:
+        """Its sampled columns (tolerance.campaign.sampling.sample_columns), in their order."""
+        return self.fields(key)
+
+    def uniform_labels(self, key: str) -> tuple[str, ...]:
         """Labels of the campaign's uniform dimensions this tolerance draws."""
         return (key,)
 
-    @staticmethod
-    def normal_labels(key: str) -> tuple[str, ...]:
+    def normal_labels(self, key: str) -> tuple[str, ...]:
         """Labels of its coordinates in the importance sampler's standard-normal space."""
         return (key,)
+
+    def binned_column(self, key: str) -> str:
+        """The sampled column a table path `key` bins."""
+        return key
+
+
+class Scalar(Distribution):
+    """A distribution of one field: one uniform dimension of the campaign's design, and one
+    standard-normal coordinate of the importance sampler's space, u = Phi(z). A subclass gives
+    its scipy.stats distribution (`frozen`), its `support` and, when it has one, its
+    `width_field`; the inverse CDF, log-tails and width scaling follow."""
+
+    width_field: ClassVar[str | None] = None  # the parameter a width scaling multiplies
 
     @staticmethod
     def uniforms_of_normal(z: np.ndarray) -> np.ndarray:
@@ -47,12 +79,71 @@ class Scalar(Spec):
         z = -inf and +inf; nothing wraps round."""
         return special.ndtr(z)
 
+    def frozen(self):
+        """The scipy.stats frozen distribution (scipy.stats imported only when asked: validating
+        most campaigns needs none of it, a second to import)."""
+        raise TypeError(f"not a scalar distribution with a density: {self!r}")
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        """(low, low_attained, high, high_attained): the closure of the values the distribution
+        takes, and whether each end is itself taken (a lognormal never reaches 0)."""
+        return -math.inf, False, math.inf, False
+
+    def inverse_cdf(self, u: np.ndarray) -> np.ndarray:
+        """Values at probabilities `u` (n,) in (0, 1): the quantile function, float64 (n,), in
+        the unit of the perturbed field."""
+        return self.frozen().ppf(np.asarray(u, dtype=float))
+
+    def log_beyond(self, x: float | np.ndarray, above: bool) -> np.ndarray:
+        """ln P(X > x) (above) or ln P(X < x), X as the sampler draws it; logs, so that far
+        tails do not underflow."""
+        x = np.asarray(x, dtype=float)
+        frozen = self.frozen()
+        return frozen.logsf(x) if above else frozen.logcdf(x)
+
+    def log_density(self, x: np.ndarray) -> np.ndarray:
+        """ln f(x) of values x (n,)."""
+        return self.frozen().logpdf(x)
+
+    @classmethod
+    def scale_rule(cls, rule: dict[str, Any], s: float) -> dict[str, Any] | None:
+        """The rule (its fields as a dict) with its width multiplied by s; None when it has no width."""
+        return None if cls.width_field is None else {**rule, cls.width_field: rule[cls.width_field] * s}
+
+    def draw(self, key: str, u: np.ndarray) -> dict[str, np.ndarray]:
+        """Its sampled columns of its design uniforms u (n, 1)."""
+        return {key: self.inverse_cdf(u[:, 0])}
+
+    def parts(self, key: str) -> list[tuple[str, Scalar]]:
+        """(sampled column, scalar distribution) of each drawn part."""
+        return [(key, self)]
+
+    def field_distributions(self, key: str) -> list[tuple[str, Scalar | None]]:
+        """(vehicle field, the distribution its values follow, None when not one scalar)."""
+        return [(key, self)]
+
+    def extreme_values(self, key: str) -> list[dict[str, float]]:
+        """{field: value} of each extreme vehicle of this tolerance alone: its ends."""
+        return [{key: value} for value in self.inverse_cdf(ENDS)]
+
 
 class Fixed(Scalar):
     """A constant: the field takes `value` in every sample."""
 
     dist: Literal["fixed"]
     value: float = Field(description="the field's value in every sample, in the field's unit")
+
+    varies: ClassVar[bool] = False
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return self.value, True, self.value, True
+
+    def inverse_cdf(self, u: np.ndarray) -> np.ndarray:
+        return np.full(np.shape(u), self.value)
+
+    def log_beyond(self, x: float | np.ndarray, above: bool) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        return np.where(self.value > x if above else self.value < x, 0.0, -math.inf)
 
 
 class Normal(Scalar):
@@ -66,8 +157,25 @@ class Normal(Scalar):
         "std = x/3; use `fixed` for a constant"
     )
 
+    width_field: ClassVar[str] = "std"
 
-class TruncNormal(Scalar):
+    def frozen(self):
+        from scipy import stats
+
+        return stats.norm(self.mean, self.std)
+
+
+class Bounded(Scalar):
+    """A scalar drawn within [low, high] (the subclass's fields), both ends taken."""
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return self.low, True, self.high, True
+
+    def inverse_cdf(self, u: np.ndarray) -> np.ndarray:
+        return np.clip(super().inverse_cdf(u), self.low, self.high)
+
+
+class TruncNormal(Bounded):
     """A normal(mean, std) restricted to [low, high] (mean may lie outside the interval): for
     parts screened by inspection (nothing outside the limits flies) or a quantity held within
     hard bounds. Do not truncate only to cut the tails: they carry the rare failures."""
@@ -90,8 +198,16 @@ class TruncNormal(Scalar):
             )
         return self
 
+    width_field: ClassVar[str] = "std"  # the bounds stay
 
-class Uniform(Scalar):
+    def frozen(self):
+        from scipy import stats
+
+        a, b = (self.low - self.mean) / self.std, (self.high - self.mean) / self.std
+        return stats.truncnorm(a, b, loc=self.mean, scale=self.std)
+
+
+class Uniform(Bounded):
     """Equally likely anywhere in [low, high]: for a quantity known only to lie within limits."""
 
     dist: Literal["uniform"]
@@ -103,6 +219,17 @@ class Uniform(Scalar):
         if self.low >= self.high:
             raise ValueError(f"low must be below high (low = {self.low}, high = {self.high})")
         return self
+
+    def frozen(self):
+        from scipy import stats
+
+        return stats.uniform(self.low, self.high - self.low)
+
+    @classmethod
+    def scale_rule(cls, rule: dict[str, Any], s: float) -> dict[str, Any]:
+        """The half-width about the centre scaled."""
+        centre, half = 0.5 * (rule["low"] + rule["high"]), 0.5 * (rule["high"] - rule["low"])
+        return {**rule, "low": centre - s * half, "high": centre + s * half}
 
 
 class LogNormal(Scalar):
@@ -116,6 +243,16 @@ class LogNormal(Scalar):
         "gives sigma = ln(1 + x/100)/3"
     )
 
+    width_field: ClassVar[str] = "sigma"
+
+    def frozen(self):
+        from scipy import stats
+
+        return stats.lognorm(s=self.sigma, scale=self.median)
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return 0.0, False, math.inf, False
+
 
 class Rayleigh(Scalar):
     """Magnitude of a 2-D offset whose two components are independent normal(0, scale): the
@@ -128,10 +265,19 @@ class Rayleigh(Scalar):
         "met by 99.73 % of parts gives scale = T/3.44"
     )
 
+    width_field: ClassVar[str] = "scale"
 
-ScalarDist = Annotated[
-    Union[Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh], Field(discriminator="dist")
-]
+    def frozen(self):
+        from scipy import stats
+
+        return stats.rayleigh(scale=self.scale)
+
+    def support(self) -> tuple[float, bool, float, bool]:
+        return 0.0, False, math.inf, False
+
+
+SCALARS: list[type[Scalar]] = [Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh]
+ScalarDist = Annotated[Union[tuple(SCALARS)], Field(discriminator="dist")]
 
 
 def describe(dist: Spec) -> str:
@@ -143,91 +289,3 @@ def describe(dist: Spec) -> str:
 
 def full_turn() -> Uniform:
     return Uniform(dist="uniform", low=0.0, high=2.0 * math.pi)
-
-
-def support(dist: Fixed | Normal | TruncNormal | Uniform | LogNormal | Rayleigh) -> tuple[float, bool, float, bool]:
-    """(low, low_attained, high, high_attained): the closure of the values the distribution
-    takes, and whether each end is itself taken (a lognormal never reaches 0)."""
-    if isinstance(dist, Fixed):
-        return dist.value, True, dist.value, True
-    if isinstance(dist, (TruncNormal, Uniform)):
-        return dist.low, True, dist.high, True
-    if isinstance(dist, (LogNormal, Rayleigh)):
-        return 0.0, False, math.inf, False
-    return -math.inf, False, math.inf, False
-
-
-# The unit of a polar key's fields where it is not ft: a tilt is an angle.
-POLAR_UNITS = {"asymmetry.principal_axis_tilt": "rad"}
-
-
-class Polar(Spec):
-    """A 2-D offset: y = r cos(angle), z = r sin(angle), with r and angle independent.
-
-    The rule key `k` perturbs the fields `k_y_<unit>` and `k_z_<unit>`, the unit ft unless
-    POLAR_UNITS says otherwise (`asymmetry.cg_offset` -> `asymmetry.cg_offset_y_ft`, `_z_ft`;
-    `asymmetry.principal_axis_tilt` -> `asymmetry.principal_axis_tilt_y_rad`, `_z_rad`); the
-    angle is measured from +y toward +z, in rad.
-    """
-
-    dist: Literal["polar"]
-    radius: ScalarDist = Field(description="magnitude, in the unit of the fields (>= 0); usually rayleigh")
-    angle: ScalarDist = Field(default_factory=full_turn, description="rad; default uniform on [0, 2 pi)")
-
-    @field_validator("radius")
-    @classmethod
-    def _not_negative(cls, radius: Any) -> Any:
-        if support(radius)[0] < 0:
-            raise ValueError(
-                f"a radius must not be negative, and a `{radius.dist}` radius can be "
-                f"(lowest value {support(radius)[0]}); use rayleigh, lognormal, or bounds >= 0"
-            )
-        return radius
-
-    @staticmethod
-    def fields(key: str) -> tuple[str, str]:
-        """The vehicle fields a polar rule `key` perturbs: (y, z)."""
-        unit = POLAR_UNITS.get(key, "ft")
-        return f"{key}_y_{unit}", f"{key}_z_{unit}"
-
-    @staticmethod
-    def info_columns(key: str) -> tuple[str, str]:
-        """The sampled columns that are not vehicle fields: (radius, angle in rad)."""
-        return f"{key}.radius", f"{key}.angle_rad"
-
-    def uniform_labels(self, key: str) -> tuple[str, ...]:
-        """Labels of the campaign's uniform dimensions this tolerance draws: radius, angle."""
-        return self.info_columns(key)
-
-    @property
-    def periodic(self) -> bool:
-        """The angle is uniform over a full turn: its two ends are one direction."""
-        return isinstance(self.angle, Uniform) and math.isclose(self.angle.high - self.angle.low, 2 * math.pi, abs_tol=1e-12)
-
-    def normal_labels(self, key: str) -> tuple[str, ...]:
-        """Labels of its coordinates in the importance sampler's standard-normal space: a 2-D
-        point (y, z) when the angle is periodic, else the radius's and the angle's normal scores."""
-        return (f"{key}.normal_y", f"{key}.normal_z") if self.periodic else self.info_columns(key)
-
-    def uniforms_of_normal(self, z: np.ndarray) -> np.ndarray:
-        """The sampling-space transform: the design uniforms (radius, angle), shape (n, 2), of
-        standard-normal points z (n, 2).
-
-        With a periodic angle z is a 2-D point whose direction is the offset's and whose radius
-        is the radius's normal score: u_radius = 1 - exp(-|z|^2/2) (the CDF of |z|, a Rayleigh
-        of scale 1, so a Rayleigh radius is exactly `scale` |z| and the offset is `scale` z),
-        u_angle = the direction's share of the turn from the angle's `low`. The density is the
-        standard normal everywhere in the plane: the angle's wrap at low/high is no boundary
-        there (an angle through Phi^-1 would send its two sides to z = -inf and +inf).
-        Otherwise each coordinate is Phi^-1 of its own uniform, as for a scalar."""
-        if not self.periodic:
-            return special.ndtr(z)
-        radius_u = -np.expm1(-0.5 * (z[:, 0] ** 2 + z[:, 1] ** 2))
-        turn = 2 * math.pi
-        angle_u = np.mod(np.arctan2(z[:, 1], z[:, 0]) - self.angle.low, turn) / turn
-        return np.column_stack([radius_u, angle_u])
-
-
-Tolerance = Annotated[
-    Union[Fixed, Normal, TruncNormal, Uniform, LogNormal, Rayleigh, Polar], Field(discriminator="dist")
-]

@@ -1,8 +1,11 @@
 """Which fields of a vehicle a batch takes per vehicle, and which its trajectory depends on:
-rules on dotted paths alone (no arrays, no physics), so that checking a campaign against its
-vehicle (tolerance.specs.campaign) imports no numerics."""
+rules on dotted paths alone (no arrays, no physics), read by the models' batches
+(tolerance.models.batch), the check of a campaign against its vehicle and the memory estimate
+(tolerance.specs.limits), so that those import no numerics."""
 
 from __future__ import annotations
+
+from collections.abc import Iterable
 
 from tolerance.specs.errors import SpecError
 from tolerance.specs.vehicle import VehicleConfig, numeric_fields
@@ -11,6 +14,22 @@ from tolerance.specs.vehicle import VehicleConfig, numeric_fields
 # them share one row of FlightConditions (its trajectory and coefficient histories).
 TRAJECTORY_FIELDS = ("mass.mass_slug", "mass.reference_area_ft2", "entry.velocity_ft_s",
                      "entry.flight_path_angle_deg", "entry.altitude_ft", "aero.", "atmosphere.", "earth.")  # fmt: skip
+
+
+def moves_trajectory(path: str) -> bool:
+    """Whether a per-vehicle value of field `path` gives the vehicle flight conditions of its own."""
+    return path.startswith(TRAJECTORY_FIELDS)
+
+
+def shares_trajectory(perturbed: Iterable[str]) -> bool:
+    """Whether every vehicle of a campaign that perturbs the fields `perturbed` flies one
+    trajectory (the base config's): the one rule the runner (tolerance.models.batch.shared_flight)
+    and the memory estimate (tolerance.specs.limits) read."""
+    return not any(moves_trajectory(path) for path in perturbed)
+
+# Stored flight conditions the analytical model holds at once (about 20 MB at the default step):
+# a batch of more trajectory groups flies in pieces of this many (tolerance.models.analytical).
+MAX_TRAJECTORIES = 512
 
 # Groups whose numeric fields the models read per vehicle; the others (numerics, classifier,
 # earth) and the Mach nodes of the aero table are read from the base config, for the whole batch.
