@@ -82,12 +82,14 @@ def non_finite_passing(tmp: Path) -> tuple[int, int]:
 
 def damaged_chunks_used(tmp: Path, tries: int) -> tuple[int, int]:
     path = campaign(tmp)
-    cli("run", path, "--out", tmp / "clean")
+    cli("run", path, "--out", tmp / "clean", "--keep-chunks")
     rng, used = random.Random(1), 0
     kinds = ["16 bytes", "copy of another", "garbage page", "truncated", "record missing", "copy with record"]
     for k in range(tries):
         out = tmp / f"damaged{k}"
         shutil.copytree(tmp / "clean", out)
+        manifest = json.loads((out / "manifest.json").read_text())  # as a run killed after its chunks: not complete
+        (out / "manifest.json").write_text(json.dumps(manifest | {"status": "running"}))
         i = rng.randrange(4)
         chunk, other = out / "chunks" / f"{i:05d}.parquet", out / "chunks" / f"{(i + 1) % 4:05d}.parquet"
         kind = kinds[k % len(kinds)]
@@ -113,7 +115,8 @@ def mixed_directories(tmp: Path, tries: int) -> tuple[int, int, int]:
     path = campaign(tmp, samples=12 * BLOCK)
     for k in range(tries):
         out = tmp / f"shared{k}"
-        procs = [subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out), "--seed", str(s)],
+        procs = [subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out), "--seed", str(s),
+                                   "--keep-chunks"],
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for s in (1, 2)]  # fmt: skip
         codes = [p.wait() for p in procs]
         both_ran += int(codes == [0, 0])
@@ -126,7 +129,7 @@ def mixed_directories(tmp: Path, tries: int) -> tuple[int, int, int]:
 def fault_list(tmp: Path) -> tuple[int, int, list[str]]:
     """The review's list of inputs and states that gave tracebacks: (tracebacks, cases, failures)."""
     done_dir = tmp / "done"
-    cli("run", campaign(tmp, "done.yaml"), "--out", done_dir)
+    cli("run", campaign(tmp, "done.yaml"), "--out", done_dir, "--keep-chunks")
     int_hash = tmp / "int-hash"
     shutil.copytree(done_dir, int_hash)
     manifest = json.loads((int_hash / "manifest.json").read_text())
