@@ -60,7 +60,7 @@ def test_the_inertial_moment_of_a_tilted_spinning_body_scales_with_p_squared(ref
     state0, vehicles, aero, table = sixdof.inputs(batch)
     state0[:, 10:] = p, 0.0, 0.0
     state0[:, 3:6] = 0.0, 0.0, 1e-9  # no air speed: no aerodynamic moment
-    rates = six.derivative(state0, vehicles, aero, table, earth_of(batch))[0][0, 10:]
+    rates = six.derivative(state0, vehicles, aero, table, earth_of(batch))[0][0, six.RATES]
     # (q_dot, r_dot) = J_T^-1 [p^2 (-I_xz, I_xy) + p_dot (I_xy, I_xz)], p_dot second order
     assert rates[1:] == pytest.approx(np.array([-pxz, pxy]) * p * p / PITCH, rel=2e-4)
 

@@ -69,9 +69,9 @@ def sixdof_rates(batch, state):
     if earth.radius_ft is None:
         gravity = np.array([0.0, 0.0, earth.gravity_ft_s2])
     else:
-        centre = state[:3] - np.array([0.0, 0.0, earth.radius_ft])
+        centre = state[six.POSITION] - np.array([0.0, 0.0, earth.radius_ft])
         gravity = -earth.gravity_ft_s2 * earth.radius_ft**2 * centre / np.linalg.norm(centre) ** 3
-    return ds[10:13], batch["mass.mass_slug"][0] * flight.body_to_local(state).T @ (ds[3:6] - gravity)
+    return ds[six.RATES], batch["mass.mass_slug"][0] * flight.body_to_local(state).T @ (ds[six.VELOCITY] - gravity)
 
 
 SPEED_OF_SOUND = 2e-6  # JSBSim's speed of sound against the 6-DOF's, relative (docs/jsbsim.md)

@@ -163,7 +163,7 @@ def test_entry_state_is_the_sixdofs(alpha_deg, beta_deg, q0, r0, angle):
     cross-flow, as its aerodynamics measure it) and rates, in the frame of the offset."""
     a, b = np.radians(alpha_deg), np.radians(beta_deg)
     s = six.initial_state(300000.0, 19500.0, np.radians(-30.0), a, b, 10.0, q0, r0, angle)[0]
-    u, v, w = rotation(s[None, 6:10])[0].T @ s[3:6]
+    u, v, w = rotation(s[None, six.QUATERNION])[0].T @ s[six.VELOCITY]
     v, w = turn_about_x(v, w, angle)
     total = np.arctan2(np.hypot(v, w), u)
     start = kernel.entry_angular_state(a, b, q0, r0, angle)

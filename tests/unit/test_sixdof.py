@@ -93,11 +93,11 @@ def test_compiled_mach_lookup_is_the_aero_table_rule(mach):
 def test_entry_state_has_the_given_incidences(alpha_deg, beta_deg, gamma_deg, offset_angle):
     a, b, g = alpha_deg * RAD_PER_DEG, beta_deg * RAD_PER_DEG, gamma_deg * RAD_PER_DEG
     s = six.initial_state(300000.0, 19500.0, g, a, b, 1.0, 2.0, 3.0, offset_angle)[0]
-    assert np.linalg.norm(s[6:10]) == pytest.approx(1.0, abs=1e-14)
-    assert s[3:6] == pytest.approx(19500.0 * np.array([np.cos(g), 0.0, -np.sin(g)]), abs=1e-9)
-    u, v, w = rotation(s[None, 6:10])[0].T @ s[3:6]
+    assert np.linalg.norm(s[six.QUATERNION]) == pytest.approx(1.0, abs=1e-14)
+    assert s[six.VELOCITY] == pytest.approx(19500.0 * np.array([np.cos(g), 0.0, -np.sin(g)]), abs=1e-9)
+    u, v, w = rotation(s[None, six.QUATERNION])[0].T @ s[six.VELOCITY]
     assert (np.arctan2(w, u), np.arcsin(v / 19500.0)) == pytest.approx((a, b), abs=1e-12)
-    assert (s[2], *s[10:]) == (-300000.0, 1.0, 2.0, 3.0)
+    assert (s[six.S_Z], *s[six.RATES]) == (-300000.0, 1.0, 2.0, 3.0)
 
 
 # --- aerodynamics off ------------------------------------------------------------------------
@@ -109,9 +109,9 @@ def test_ballistic_parabola_on_the_flat_earth(reference):
     state0, veh, aero, table = quiet(make_batch(reference))
     h = fly(state0, veh, aero, table, Earth(G0), 0.01, 200.0)[0]
     t = h[:, six.H_T, None]
-    expected = state0[0, :3] + state0[0, 3:6] * t + 0.5 * np.array([0.0, 0.0, G0]) * t**2
-    assert np.max(np.abs(h[:, six.H_STATE : six.H_STATE + 3] - expected)) < 1e-6
-    last = h[-1, six.H_STATE : six.H_STATE + 6]
+    expected = state0[0, six.POSITION] + state0[0, six.VELOCITY] * t + 0.5 * np.array([0.0, 0.0, G0]) * t**2
+    assert np.max(np.abs(h[:, six.H_POSITION] - expected)) < 1e-6
+    last = h[-1, six.H_STATE : six.H_VELOCITY.stop]
     assert -last[2] > 0.0 and -(last[2] + 0.01 * last[5] + 0.5 * G0 * 1e-4) <= 0.0
 
 
@@ -122,8 +122,8 @@ def test_kepler_conic_on_the_spherical_earth(reference):
     state0, veh, aero, table = quiet(batch)
     earth = Earth(G0, R_EARTH)
     h = fly(state0, veh, aero, table, earth, 0.02, 120.0)[0]
-    r = h[:, six.H_STATE : six.H_STATE + 3] - np.array([0.0, 0.0, R_EARTH])
-    v = h[:, six.H_STATE + 3 : six.H_STATE + 6]
+    r = h[:, six.H_POSITION] - np.array([0.0, 0.0, R_EARTH])
+    v = h[:, six.H_VELOCITY]
     energy = 0.5 * np.sum(v * v, 1) - G0 * R_EARTH**2 / np.linalg.norm(r, axis=1)
     momentum = np.cross(r, v)
     assert np.max(np.abs(energy / energy[0] - 1.0)) < 1e-12
@@ -146,11 +146,11 @@ def test_torque_free_rotation_conserves_momentum_and_energy(reference, pitch, ya
     inertia = inertia_tensor(m.roll_inertia_slug_ft2, pitch * m.pitch_inertia_slug_ft2,
                              yaw * m.pitch_inertia_slug_ft2, ixy, ixz)  # fmt: skip
     state0, veh, aero, table = quiet(make_batch(reference))
-    state0[0, 10:] = p, q, r
+    state0[0, six.RATES] = p, q, r
     h = fly(state0, dataclasses.replace(veh, inertia=inertia), aero, table, Earth(G0), 0.0005, 2.0)[0]
-    omega = h[:, six.H_STATE + 10 : six.H_STATE + 13]
+    omega = h[:, six.H_RATES]
     body = omega @ inertia[0].T
-    momentum = np.einsum("nij,nj->ni", rotation(h[:, six.H_STATE + 6 : six.H_STATE + 10]), body)
+    momentum = np.einsum("nij,nj->ni", rotation(h[:, six.H_QUATERNION]), body)
     energy = 0.5 * np.sum(omega * body, 1)
     assert np.max(np.linalg.norm(momentum - momentum[0], axis=1)) < 1e-8 * np.linalg.norm(momentum[0])
     assert np.max(np.abs(energy / energy[0] - 1.0)) < 1e-8
@@ -178,7 +178,7 @@ def frozen(reference, p, step_s, time_s, **columns):
     e = p * (a * (1.0 - ix / inertia) - b)  # Eq. 6
     g2 = dd - 1j * e + a * b  # Eq. 3, with the product of the damping terms that Eq. 1 drops
     g3 = -c["cn0"] / i_prime + 1j * c["cm0"] / i_prime  # Eq. 4 (dY = 0)
-    conditions = {"q": qbar, "ab": a * b, "rho": 2.0 * qbar / speed**2, "g1": g1, "g2": g2, "g3": g3, "p_end": h[-1, six.H_STATE + 10], **c}
+    conditions = {"q": qbar, "ab": a * b, "rho": 2.0 * qbar / speed**2, "g1": g1, "g2": g2, "g3": g3, "p_end": h[-1, six.H_ROLL_RATE], **c}
     return np.arcsin(v / np.sqrt(u * u + v * v + w * w)) + 1j * np.arctan2(w, u), conditions
 
 
@@ -232,7 +232,7 @@ def p_every_roll_step(config, step_s):
     """p (n, n_samples) of the three CASES sampled every 0.1 s."""
     batch = make_batch(with_step(config, step_s), CASES)
     run = sixdof.integrate(batch, int(round(0.1 / step_s)))
-    return run.history[:, : int(run.last_step.min() * step_s / 0.1) + 1, six.H_STATE + 10]
+    return run.history[:, : int(run.last_step.min() * step_s / 0.1) + 1, six.H_ROLL_RATE]
 
 
 def test_roll_history_converges_at_fourth_order(reference):
@@ -306,7 +306,7 @@ def test_own_max_q_is_the_point_mass_max_q(reference):
     atmosphere = ExponentialAtmosphere(0.0023769, 23500.0)
     for h, last in zip(run.history, run.last_step):
         h = h[: last + 1]
-        qbar = 0.5 * atmosphere.density(h[:, six.H_AUX + six.A_H]) * np.sum(h[:, six.H_STATE + 3 : six.H_STATE + 6] ** 2, 1)
+        qbar = 0.5 * atmosphere.density(h[:, six.H_AUX + six.A_H]) * np.sum(h[:, six.H_VELOCITY] ** 2, 1)
         k = int(np.argmax(qbar))
         peak = k + 0.5 * (qbar[k - 1] - qbar[k + 1]) / (qbar[k - 1] - 2.0 * qbar[k] + qbar[k + 1])
         assert abs(peak * run.step_s - flight_conditions(batch).max_q_time_s()[0]) < 0.05
@@ -413,4 +413,4 @@ def test_derivative_gives_the_conditions_the_run_recorded(mixed):
     run = sixdof.integrate(mixed, 50)
     states = run.history[:, 7, six.H_STATE : six.H_STATE + six.N_STATE]
     _, aux = six.derivative(states, *sixdof.inputs(mixed)[1:], earth_of(mixed))
-    np.testing.assert_array_equal(aux, run.history[:, 7, six.H_AUX : six.H_AUX + six.N_AUX])
+    np.testing.assert_array_equal(aux, run.history[:, 7, six.H_CONDITIONS])

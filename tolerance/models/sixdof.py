@@ -40,7 +40,7 @@ COMPILE_STEPS = 4  # steps of compile_kernels' flight
 
 
 def inputs(batch: Batch) -> tuple[np.ndarray, six.RigidVehicles, AeroTables, AtmosphereTable]:
-    """The physics inputs of a batch: entry states (n, 13), vehicles, aero tables (n rows),
+    """The physics inputs of a batch: entry states (n, six.N_STATE), vehicles, aero tables (n rows),
     atmosphere tables."""
     table, atm = tabulate_distinct(atmosphere_of(batch, np.arange(batch.n)), batch.n, -TABLE_MARGIN_FT,
                                    float(batch["entry.altitude_ft"].max()) + TABLE_MARGIN_FT)  # fmt: skip
@@ -103,7 +103,7 @@ def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | Non
     """Figures of every vehicle; with keep_history, p at every 6-DOF step (n, n_steps) rad/s
     (a few MB per vehicle: for single vehicles and small batches)."""
     out = integrate(batch, 1 if keep_history else 0, flight)
-    history = out.history[:, :, six.H_STATE + 10] if keep_history else None
+    history = out.history[:, :, six.H_ROLL_RATE] if keep_history else None
     return RollResult.from_observations(out.obs, out.step_s, out.max_q_step, history)
 
 
@@ -131,12 +131,12 @@ def _history_table(one: Batch, h: np.ndarray) -> pd.DataFrame:
     u, v, w = h[:, six.H_AUX + six.A_U], h[:, six.H_AUX + six.A_VB], h[:, six.H_AUX + six.A_W]
     v_off, w_off = turn_about_x(v, w, angle)
     speed = h[:, six.H_AUX + six.A_V]
-    p, pcr = h[:, six.H_STATE + 10], h[:, six.H_PCR]
+    p, pcr = h[:, six.H_ROLL_RATE], h[:, six.H_PCR]
     return pd.DataFrame(
         {
             "t_s": h[:, six.H_T],
             "h_ft": h[:, six.H_AUX + six.A_H],
-            "v_ft_s": np.linalg.norm(h[:, six.H_STATE + 3 : six.H_STATE + 6], axis=1),
+            "v_ft_s": np.linalg.norm(h[:, six.H_VELOCITY], axis=1),
             "mach": h[:, six.H_AUX + six.A_MACH],
             "q_psf": h[:, six.H_AUX + six.A_Q],
             "p_rad_s": p,

@@ -27,15 +27,33 @@ def table_lookup(nodes: np.ndarray, values: np.ndarray, x: np.ndarray) -> np.nda
 @njit(cache=True, error_model="numpy")
 def lookup_row(nodes, values, x):
     """Linear in x, constant beyond the ends: aero.table_lookup's rule for one table row."""
+    i, w = row_interval(nodes, x)
+    return on_interval(values, i, w)
+
+
+@njit(cache=True, error_model="numpy")
+def row_interval(nodes, x):
+    """(i, w) of x for on_interval: its interval i and fraction w, or i = -1 before the first
+    node (or with one node) and i = n_nodes - 1 from the last on (the end values). One search
+    serves every table on these nodes."""
     n = nodes.size
     if n == 1 or x <= nodes[0]:
-        return values[0]
+        return -1, 0.0
     if x >= nodes[n - 1]:
-        return values[n - 1]
+        return n - 1, 0.0
     i = 0
     while x >= nodes[i + 1]:
         i += 1
-    w = (x - nodes[i]) / (nodes[i + 1] - nodes[i])
+    return i, (x - nodes[i]) / (nodes[i + 1] - nodes[i])
+
+
+@njit(cache=True, error_model="numpy")
+def on_interval(values, i, w):
+    """A table row's value at row_interval's (i, w): linear inside, the end values beyond."""
+    if i < 0:
+        return values[0]
+    if i == values.size - 1:
+        return values[i]
     return values[i] * (1.0 - w) + values[i + 1] * w
 
 

@@ -161,14 +161,28 @@ def tabulate_atmosphere(atmosphere, n: int, h_lo_ft: float, h_hi_ft: float, step
 def grid_cell(size, h0, step, h):
     """(i, f): the interval i of altitude h on a uniform grid of `size` points (the end intervals
     extended) and the fraction f of it, h = h0 + (i + f) step."""
+    cell, f = grid_position(size, h0, step, h)
+    return int(cell), f
+
+
+@njit(cache=True, error_model="numpy")
+def grid_position(size, h0, step, h):
+    """grid_cell's (i, f) with i as a float: code that a loop over vehicles vectorises (AVX2
+    has no vector conversion of doubles to 64-bit integers)."""
     x = (h - h0) / step
-    i = min(max(int(np.floor(x)), 0), size - 2)
-    return i, x - i
+    cell = min(max(np.floor(x), 0.0), size - 2.0)
+    return cell, x - cell
+
+
+@njit(cache=True, error_model="numpy")
+def lerp(low, high, f):
+    """The value a fraction f of the way from low to high (a cell's linear interpolation)."""
+    return low + f * (high - low)
 
 
 @njit(cache=True, error_model="numpy")
 def on_cell(table, i, f):
-    return table[i] + f * (table[i + 1] - table[i])
+    return lerp(table[i], table[i + 1], f)
 
 
 @njit(cache=True, error_model="numpy")

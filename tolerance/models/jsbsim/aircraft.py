@@ -4,7 +4,7 @@ JSBSim's structural frame is X aft, Y right, Z up, in inches; its body frame X f
 Z down. The aerodynamic reference point (AERORP) is the centreline point where our coefficients
 act, at the structural origin; the c.g. is displaced from it by (0, dY, dZ) body, i.e.
 (0, 12 dY, -12 dZ) in, so that JSBSim moves the forces to the c.g. itself (M = M_rp + r x F).
-The aerodynamics repeat the 6-DOF's (tolerance.physics.sixdof._derivative): velocity at the
+The aerodynamics repeat the 6-DOF's (tolerance.physics.sixdof_equations): velocity at the
 reference point, the total-angle incidences along its cross-flow, q and Mach from its speed.
 """
 

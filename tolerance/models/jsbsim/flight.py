@@ -11,6 +11,7 @@ import jsbsim
 import numpy as np
 
 from tolerance.models.jsbsim.aircraft import NAME
+from tolerance.physics.sixdof_state import QUATERNION, S_P, S_Q, S_R, S_Z, VELOCITY
 from tolerance.specs.loading import SpecError
 
 STEP_S = 0.001
@@ -40,7 +41,7 @@ HISTORY_PROPERTIES = {
 
 def body_to_local(state: np.ndarray) -> np.ndarray:
     """The body-to-local rotation (3, 3) of a 6-DOF state's unit quaternion (scalar first)."""
-    e0, e1, e2, e3 = state[6:10] / np.linalg.norm(state[6:10])
+    e0, e1, e2, e3 = state[QUATERNION] / np.linalg.norm(state[QUATERNION])
     return np.array([
         [1 - 2 * (e2 * e2 + e3 * e3), 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
         [2 * (e1 * e2 + e0 * e3), 1 - 2 * (e1 * e1 + e3 * e3), 2 * (e2 * e3 - e0 * e1)],
@@ -53,20 +54,20 @@ def initial_conditions(state: np.ndarray) -> dict[str, float]:
     the local frame x downrange, y right, z down is JSBSim's north-east-down at latitude and
     longitude 0, heading north; the attitude as 3-2-1 Euler angles, the c.g. velocity in body axes."""
     rotation = body_to_local(state)
-    u, v, w = rotation.T @ state[3:6]
+    u, v, w = rotation.T @ state[VELOCITY]
     return {
         "ic/lat-gc-rad": 0.0,
         "ic/long-gc-rad": 0.0,
-        "ic/h-sl-ft": float(-state[2]),
+        "ic/h-sl-ft": float(-state[S_Z]),
         "ic/psi-true-rad": float(np.arctan2(rotation[1, 0], rotation[0, 0])),
         "ic/theta-rad": float(np.arcsin(np.clip(-rotation[2, 0], -1.0, 1.0))),
         "ic/phi-rad": float(np.arctan2(rotation[2, 1], rotation[2, 2])),
         "ic/u-fps": float(u),
         "ic/v-fps": float(v),
         "ic/w-fps": float(w),
-        "ic/p-rad_sec": float(state[10]),
-        "ic/q-rad_sec": float(state[11]),
-        "ic/r-rad_sec": float(state[12]),
+        "ic/p-rad_sec": float(state[S_P]),
+        "ic/q-rad_sec": float(state[S_Q]),
+        "ic/r-rad_sec": float(state[S_R]),
     }
 
 
