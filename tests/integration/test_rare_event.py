@@ -66,12 +66,6 @@ def test_importance_files_can_be_audited(importance_run):
     assert len(pilot) == proposal["diagnostics"]["pilot_runs"] > len(samples[samples["level"] == 0])
 
 
-def test_report_refuses_an_importance_run_plainly(importance_run, capsys):
-    out, _ = importance_run
-    assert main(["report", str(out), "--out", str(out.parent / "report")]) == 2
-    assert "importance-sampled run" in capsys.readouterr().err and not (out.parent / "report").exists()
-
-
 def test_gate_uses_the_weighted_bound(importance_run, capsys):
     out, manifest = importance_run
     lock = manifest["lockin"]

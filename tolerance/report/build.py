@@ -17,6 +17,7 @@ import pandas as pd
 from tolerance.report.page import campaign_page
 
 from tolerance import __version__
+from tolerance.campaign import integrity
 from tolerance.models.batch import flight_conditions, make_batch
 from tolerance.models import get_model
 from tolerance.physics.classify import CLASSES
@@ -25,7 +26,7 @@ from tolerance.physics.roll import rotate_to_offset_frame
 from tolerance.report import figures
 from tolerance.report.fidelity import headline, labels, strata_rows, truth_agreement, truth_sections
 from tolerance.report.publish import check_target, png_bytes, publish
-from tolerance.report.run_data import RunData, load_run
+from tolerance.report.run_data import RunData, is_importance, load_run
 from tolerance.report.style import DIMENSIONLESS, label, pct, pct_range, quantity, smallest_text_pt
 
 SCATTER_POINTS = 20_000
@@ -216,7 +217,12 @@ def distribution_figure(run: RunData):
 def build_report(run_dir: Path, out: Path | None = None) -> dict:
     """Write the report of run_dir into `out` (default RUN_DIR/report); returns what was written."""
     started = time.perf_counter()
-    run = load_run(Path(run_dir))
+    checked = integrity.checked_run(Path(run_dir))
+    if is_importance(checked.manifest):  # imported here: the weighted report builds on this module's rows
+        from tolerance.report.weighted import build_weighted_report
+
+        return build_weighted_report(Path(run_dir), checked, out)
+    run = load_run(Path(run_dir), checked)
     out = check_target(Path(run_dir) / "report" if out is None else out)
     t_read = time.perf_counter()
     n, seed = len(run.samples), run.campaign.seed

@@ -69,17 +69,19 @@ def _read(run_dir: Path, manifest: dict, name: str, columns: list[str] | None) -
     return integrity.read_table(run_dir, manifest, name, columns)
 
 
-def load_run(run_dir: Path) -> RunData:
+def is_importance(manifest: dict) -> bool:
+    """Whether the run is importance-sampled (`method: importance`)."""
+    return (manifest.get("lockin") or {}).get("method") == "importance"
+
+
+def load_run(run_dir: Path, checked: integrity.CheckedRun | None = None) -> RunData:
+    """The run in run_dir (plain Monte Carlo: an importance-sampled run is tolerance.report.weighted's);
+    `checked`: integrity.checked_run's answer when already had."""
     run_dir = Path(run_dir)
-    checked = integrity.checked_run(run_dir)  # complete, every file as the run wrote it, lockin.parquet consistent
+    checked = checked or integrity.checked_run(run_dir)  # complete, every file as the run wrote it, lockin.parquet consistent
     verdict = evaluate(run_dir, checked=checked)
     manifest = checked.manifest
     campaign, vehicle = store.run_inputs(manifest)
-    if (manifest.get("lockin") or {}).get("method") == "importance":
-        raise SpecError(
-            f"{run_dir} is an importance-sampled run: the report does not show those yet; its weighted estimate is in "
-            f"{store.MANIFEST} and {store.LOCKIN}, every run with its weight in {store.SAMPLES} (docs/decisions.md)"
-        )
     tables = checked.tables
     samples = _read(run_dir, manifest, store.SAMPLES, sample_columns(campaign))
     if len(samples) != campaign.samples:
