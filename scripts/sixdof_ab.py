@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 import time
 from pathlib import Path
 
@@ -61,7 +62,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=9)
     args = parser.parse_args()
     spec = importlib.util.spec_from_file_location("old_sixdof", args.old)
-    old = importlib.util.module_from_spec(spec)
+    old = sys.modules["old_sixdof"] = importlib.util.module_from_spec(spec)  # registered: its dataclasses look it up
     spec.loader.exec_module(old)
     cases = batches(args.vehicles)
     for name, inputs in cases.items():

@@ -8,7 +8,9 @@ observe.observe_step, the rule of the analytical program, so both are judged ali
 The kernel is batched like the analytical one: blocks of vehicles spread over the cores, the
 time loop outside and the vehicles inside, each quantity of a block a row of a fixed-length
 array so that the loops over the vehicles vectorise. A vehicle's figures do not depend on the
-block it flies in (tests/unit/test_sixdof.py).
+block it flies in (tests/unit/test_sixdof.py). The block's size and its arrays live here, beside
+the kernel that allocates them: numba's cache of a kernel knows only its own file, and the
+Python side sizes the blocks from the same constant.
 """
 
 from __future__ import annotations
@@ -23,10 +25,10 @@ from tolerance.physics.aero import AeroTables
 from tolerance.physics.atmosphere import AtmosphereTable
 from tolerance.physics.block_kernels import block_kernel, ir_inlined, run_blocks
 from tolerance.physics.observe import N_OBS, P_MAX_Q, PCR_MAX_Q, new_observations, observe_step
-from tolerance.physics.sixdof_equations import BLOCK, altitude, block_derivative, copy_column, derivative, kernel_inputs, new_block
+from tolerance.physics.sixdof_equations import COEFFICIENTS, N_WORK, W_COEF, altitude, block_derivative, kernel_inputs
 from tolerance.physics.sixdof_state import (
     A_CMA, A_GN, A_H, A_MACH, A_Q, A_U, A_V, A_VB, A_W, AREA, H_AUX, H_CONDITIONS, H_PCR, H_POSITION, H_QUATERNION, H_RATES,
-    H_ROLL_RATE, H_STATE, H_T, H_VELOCITY, J_XX, J_YY, J_ZZ, LENGTH, N_AUX, N_HIST, N_STATE, P0, QUATERNION, RATES, S_E0,
+    H_ROLL_RATE, H_STATE, H_T, H_VELOCITY, J_XX, J_YY, J_ZZ, LENGTH, N_AUX, N_HIST, N_PAR, N_STATE, P0, QUATERNION, RATES, S_E0,
     S_E1, S_E2, S_E3, S_P, S_X, S_Y, S_Z, VELOCITY, POSITION, RigidVehicles, initial_state,
 )  # fmt: skip
 from tolerance.physics.trajectory import Earth
@@ -36,6 +38,61 @@ from tolerance.physics.trim import critical_roll_rate
 __all__ = ["A_CMA", "A_GN", "A_H", "A_MACH", "A_Q", "A_U", "A_V", "A_VB", "A_W", "H_AUX", "H_CONDITIONS", "H_PCR", "H_POSITION",
            "H_QUATERNION", "H_RATES", "H_ROLL_RATE", "H_STATE", "H_T", "H_VELOCITY", "N_AUX", "N_HIST", "N_STATE", "POSITION",
            "QUATERNION", "RATES", "S_Z", "VELOCITY", "RigidVehicles", "SixDofRun", "derivative", "initial_state", "integrate_sixdof"]  # fmt: skip
+
+
+BLOCK = 64  # the most vehicles in a block of the kernel (its arrays' row length)
+
+
+@ir_inlined
+def copy_column(dst, jd, src, js):
+    """dst[:, jd] = src[:, js] (2-D), row by row: a slice assignment would compile numba's
+    shape-mismatch message (half the kernel's compile time)."""
+    for i in range(dst.shape[0]):
+        dst[i, jd] = src[i, js]
+
+
+@ir_inlined
+def new_block(vs, state0, par, coef, atm, n_nodes):
+    """The vehicles vs of a block in arrays of row length BLOCK, a row per quantity: states,
+    parameters, Mach tables, atmosphere rows and the derivative's scratch rows (holding the
+    coefficients when the Mach table has one node)."""
+    s, pv, cv = np.empty((N_STATE, BLOCK)), np.empty((N_PAR, BLOCK)), np.empty((len(COEFFICIENTS), BLOCK, n_nodes))
+    at, work = np.empty(BLOCK, dtype=np.int64), np.empty((N_WORK, BLOCK))
+    for j in range(vs.size):
+        copy_column(s, j, state0, vs[j])
+        copy_column(pv, j, par, vs[j])
+        at[j] = atm[vs[j]]
+        for c in range(len(COEFFICIENTS)):
+            for i in range(n_nodes):
+                cv[c, j, i] = coef[c, vs[j], i]
+            work[W_COEF + c, j] = cv[c, j, 0]  # kept when the table has one node
+    return s, pv, cv, at, work
+
+
+@njit(cache=True, error_model="numpy")
+def _derivatives(state0, par, coef, nodes, atm, log_rho, rho, sound, width, h0, dh, radius, g0, frozen, ds, aux):
+    """ds (N_STATE, n) and aux (N_AUX, n) at the states state0 (N_STATE, n), block by block."""
+    for lo in range(0, state0.shape[1], BLOCK):
+        vs = np.arange(lo, min(lo + BLOCK, state0.shape[1]))
+        s, pv, cv, at, work = new_block(vs, state0, par, coef, atm, nodes.size)
+        out, conditions = np.empty((N_STATE, BLOCK)), np.empty((N_AUX, BLOCK))
+        block_derivative(s, vs.size, pv, cv, nodes, at, log_rho, rho, sound, width, h0, dh, radius, g0, frozen, out,
+                         conditions, work, True)  # fmt: skip
+        for j in range(vs.size):
+            copy_column(ds, vs[j], out, j)
+            copy_column(aux, vs[j], conditions, j)
+
+
+def derivative(state, vehicles: RigidVehicles, aero: AeroTables, atmosphere: AtmosphereTable, earth: Earth,
+               frozen: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
+    """d(state)/dt (n, N_STATE) at the states (n, N_STATE) of n vehicles (RigidVehicles), the
+    equations tolerance.physics.sixdof integrates, and the flight conditions there (n, N_AUX),
+    columns A_*."""
+    n = state.shape[0]
+    ds, aux = np.empty((N_STATE, n)), np.empty((N_AUX, n))
+    _derivatives(*kernel_inputs(state, vehicles, aero, atmosphere, earth), frozen, ds, aux)
+    return ds.T, aux.T
+
 
 
 @ir_inlined

@@ -3,7 +3,7 @@ tolerance.physics.sixdof integrates them (layout in tolerance.physics.sixdof_sta
 
 Aerodynamics as in docs/physics.md ("The 6-DOF check"), at the reference point, moved to the
 c.g.; the incidences are the axisymmetric body's (total angle of attack along the cross-flow).
-A block's quantities are rows of fixed-length arrays (BLOCK vehicles) so that the loops over
+A block's quantities are rows of fixed-length arrays (tolerance.physics.sixdof.BLOCK) so that the loops over
 the vehicles vectorise: each stage of a derivative is a loop of its own, the table gathers
 (which AVX2 code does not vectorise) in the shortest loop that can hold them, the arithmetic
 around them in loops that do; atan2 and exp as straight-line code from
@@ -16,18 +16,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from tolerance.physics.aero import TABLES, AeroTables, on_interval, row_interval
-from tolerance.physics.atmosphere import AtmosphereTable, grid_position, lerp
+from tolerance.physics.aero import TABLES, on_interval, row_interval
+from tolerance.physics.atmosphere import grid_position, lerp
 from tolerance.physics.block_kernels import ir_inlined
 from tolerance.physics.elementary import EXP_SMALL_MAX, atan2_upper, exp_small
 from tolerance.physics.sixdof_state import (
     A_CMA, A_GN, A_H, A_MACH, A_Q, A_U, A_V, A_VB, A_W, AREA, CM0, CN0, DY, DZ, INV_MASS, INV_WEIGHT, J0, JINV0, LENGTH,
-    N_AUX, N_PAR, N_STATE, S_E0, S_E1, S_E2, S_E3, S_P, S_Q, S_R, S_VX, S_VY, S_VZ, S_X, S_Y, S_Z,
+    S_E0, S_E1, S_E2, S_E3, S_P, S_Q, S_R, S_VX, S_VY, S_VZ, S_X, S_Y, S_Z,
 )  # fmt: skip
-from tolerance.physics.trajectory import Earth
 
 COEFFICIENTS = TABLES
-BLOCK = 64  # the most vehicles in a block of the kernel (its arrays' row length)
 # Scratch rows of one derivative evaluation: the body-to-inertial rotation matrix; the
 # incidences; the density as rho_cell exp(arg) with its log; the altitude cell (its index as
 # a float, the fraction of it), the cell's log-densities and speeds of sound (two rows each:
@@ -196,8 +194,8 @@ def _gravity(s, m, radius, g0, frozen, ds):
 
 @ir_inlined
 def block_derivative(s, m, par, coef, nodes, atm, log_rho, rho, sound, width, h0, dh, radius, g0, frozen, ds, aux, work, loads):
-    """ds = d(state)/dt of the first m states s (N_STATE, BLOCK) of a block; aux (N_AUX, BLOCK)
-    the flight conditions there; work (N_WORK, BLOCK) scratch, whose coefficient rows are
+    """ds = d(state)/dt of the first m states s (N_STATE, block) of a block; aux (N_AUX, block)
+    the flight conditions there; work (N_WORK, block) scratch, whose coefficient rows are
     kept when the Mach table has one node. frozen: hold speed and altitude (no gravity, no
     position change, aerodynamic force normal to the velocity only). loads: aux's load factor
     too (else that row is left as it was)."""
@@ -207,57 +205,6 @@ def block_derivative(s, m, par, coef, nodes, atm, log_rho, rho, sound, width, h0
     _coefficients(m, coef, nodes, aux, work)
     _motion(s, m, par, aux, work, ds, loads)
     _gravity(s, m, radius, g0, frozen, ds)
-
-
-@ir_inlined
-def copy_column(dst, jd, src, js):
-    """dst[:, jd] = src[:, js] (2-D), row by row: a slice assignment would compile numba's
-    shape-mismatch message (half the kernel's compile time)."""
-    for i in range(dst.shape[0]):
-        dst[i, jd] = src[i, js]
-
-
-@ir_inlined
-def new_block(vs, state0, par, coef, atm, n_nodes):
-    """The vehicles vs of a block in arrays of row length BLOCK, a row per quantity: states,
-    parameters, Mach tables, atmosphere rows and the derivative's scratch rows (holding the
-    coefficients when the Mach table has one node)."""
-    s, pv, cv = np.empty((N_STATE, BLOCK)), np.empty((N_PAR, BLOCK)), np.empty((len(COEFFICIENTS), BLOCK, n_nodes))
-    at, work = np.empty(BLOCK, dtype=np.int64), np.empty((N_WORK, BLOCK))
-    for j in range(vs.size):
-        copy_column(s, j, state0, vs[j])
-        copy_column(pv, j, par, vs[j])
-        at[j] = atm[vs[j]]
-        for c in range(len(COEFFICIENTS)):
-            for i in range(n_nodes):
-                cv[c, j, i] = coef[c, vs[j], i]
-            work[W_COEF + c, j] = cv[c, j, 0]  # kept when the table has one node
-    return s, pv, cv, at, work
-
-
-@njit(cache=True, error_model="numpy")
-def _derivatives(state0, par, coef, nodes, atm, log_rho, rho, sound, width, h0, dh, radius, g0, frozen, ds, aux):
-    """ds (N_STATE, n) and aux (N_AUX, n) at the states state0 (N_STATE, n), block by block."""
-    for lo in range(0, state0.shape[1], BLOCK):
-        vs = np.arange(lo, min(lo + BLOCK, state0.shape[1]))
-        s, pv, cv, at, work = new_block(vs, state0, par, coef, atm, nodes.size)
-        out, conditions = np.empty((N_STATE, BLOCK)), np.empty((N_AUX, BLOCK))
-        block_derivative(s, vs.size, pv, cv, nodes, at, log_rho, rho, sound, width, h0, dh, radius, g0, frozen, out,
-                         conditions, work, True)  # fmt: skip
-        for j in range(vs.size):
-            copy_column(ds, vs[j], out, j)
-            copy_column(aux, vs[j], conditions, j)
-
-
-def derivative(state, vehicles, aero: AeroTables, atmosphere: AtmosphereTable, earth: Earth,
-               frozen: bool = False) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """d(state)/dt (n, N_STATE) at the states (n, N_STATE) of n vehicles (RigidVehicles), the
-    equations tolerance.physics.sixdof integrates, and the flight conditions there (n, N_AUX),
-    columns A_*."""
-    n = state.shape[0]
-    ds, aux = np.empty((N_STATE, n)), np.empty((N_AUX, n))
-    _derivatives(*kernel_inputs(state, vehicles, aero, atmosphere, earth), frozen, ds, aux)
-    return ds.T, aux.T
 
 
 def kernel_inputs(state, vehicles, aero, atmosphere, earth) -> tuple:
