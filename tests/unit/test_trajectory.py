@@ -92,10 +92,10 @@ def test_batch_of_trajectories_equals_single_runs():
 
 
 def numpy_rk4(h0, v0, gamma0, mass, area, aero, atmosphere, earth, step, n_samples, end):
-    """RK4 of each entry (arrays (n,)) as the one-at-a-time kernel had it: ln(rho) and the speed of
-    sound linear between the 10-ft points of the atmosphere's table from -20,000 ft, C_A by
-    table_lookup, numpy's exp, sin and cos, each trajectory frozen once a step would end below
-    `end`. Returns (h, V, gamma, rho, q, Mach, coefficients dict) (n, n_samples) and last (n,)."""
+    """RK4 of each entry (arrays (n,)) with a step of two samples and the cubic Hermite sample
+    between, in plain numpy: ln(rho) and the speed of sound linear between the 10-ft points of
+    the atmosphere's table from -20,000 ft, C_A by table_lookup, numpy's exp, sin and cos, each
+    trajectory frozen once a step would end below `end`. Returns (h, V, gamma, rho, q, Mach, coefficients dict) (n, n_samples) and last (n,)."""
     table = tabulate_atmosphere(atmosphere, 1, -TABLE_MARGIN_FT, float(h0.max()) + TABLE_MARGIN_FT)
     grid = table.h0_ft + table.step_ft * np.arange(table.sound_speed.shape[1])
 
@@ -112,17 +112,21 @@ def numpy_rk4(h0, v0, gamma0, mass, area, aero, atmosphere, earth, step, n_sampl
 
     state = [np.array(h0, dtype=float), np.array(v0, dtype=float), np.array(gamma0, dtype=float)]
     out, last, alive = np.empty((3, h0.size, n_samples)), np.zeros(h0.size, dtype=int), np.ones(h0.size, dtype=bool)
-    for k in range(n_samples):
-        if k > 0:
-            k1 = rates(*state)
-            k2 = rates(*(x + 0.5 * step * d for x, d in zip(state, k1)))
-            k3 = rates(*(x + 0.5 * step * d for x, d in zip(state, k2)))
-            k4 = rates(*(x + step * d for x, d in zip(state, k3)))
-            new = [x + step / 6.0 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4)]
-            alive &= new[0] > end
-            state = [np.where(alive, n, x) for n, x in zip(new, state)]
-            last = np.where(alive, k, last)
-        out[:, :, k] = state
+    out[:, :, 0] = state
+    dt = 2.0 * step  # a step of two samples, the one between from the cubic Hermite interpolant
+    for k in range(1, n_samples, 2):
+        k1 = rates(*state)
+        k2 = rates(*(x + 0.5 * dt * d for x, d in zip(state, k1)))
+        k3 = rates(*(x + 0.5 * dt * d for x, d in zip(state, k2)))
+        k4 = rates(*(x + dt * d for x, d in zip(state, k3)))
+        new = [x + dt / 6.0 * (a + 2 * b + 2 * c + d) for x, a, b, c, d in zip(state, k1, k2, k3, k4)]
+        alive &= new[0] > end
+        new = [np.where(alive, n, x) for n, x in zip(new, state)]
+        middle = [0.5 * (x + y) + 0.125 * dt * (a - b) for x, y, a, b in zip(state, new, k1, rates(*new))]
+        out[:, :, k] = np.where(alive, middle, state)
+        if k + 1 < n_samples:
+            out[:, :, k + 1] = new
+        state, last = new, np.where(alive, min(k + 1, n_samples - 1), last)
     h, v, g = out
     rho, a = air(h)
     return h, v, g, rho, 0.5 * rho * v * v, v / a, {c: aero.at(c, v / a) for c in COEFFICIENTS}, last
@@ -138,7 +142,7 @@ MACH_TABLE = AeroTables(np.array([2.0, 5.0, 12.0, 20.0]), *(np.array([row]) for 
 @pytest.mark.parametrize("aero", [tables(0.12), MACH_TABLE], ids=["one-row", "mach-table"])
 def test_batched_trajectories_equal_the_one_at_a_time_scheme(atmosphere, earth, aero):
     """Every field of every sample to 1e-12 relative (altitude: 1e-12 of the entry's, near the
-    ground), the same last samples: the same RK4, only vectorised."""
+    ground), the same last samples: the same scheme, only vectorised."""
     rng = np.random.default_rng(4)
     n = 6
     entries = (rng.normal(400000, 5000, n), rng.normal(19500, 500, n), np.radians(rng.uniform(-40, -20, n)),

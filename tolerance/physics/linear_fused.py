@@ -3,8 +3,8 @@ its block alongside its angular motion and roll (tolerance.physics.linear), stor
 
 The stored path (linear.integrate_linear) integrates every trajectory first, builds the table
 of flight conditions F_* and interpolates it linearly in time at each step's middle and end.
-This kernel makes the same samples with the same functions (trajectory.advance,
-trajectory.conditions, linear.flight_fields) and the same interpolation, holding per vehicle
+This kernel makes the same samples with the same functions (point_mass.step and
+point_mass.sample, linear.flight_fields) and the same interpolation, holding per vehicle
 only the four samples around the current time; so a vehicle's figures are those of the stored
 path to the bit (tests/unit/test_linear_fused.py). (At the end of a stored batch's longest
 trajectory that path interpolates its table's last interval at weight 1 where this kernel
@@ -46,18 +46,15 @@ from tolerance.physics.linear import (
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.roll import RollVehicles
-from tolerance.physics.trajectory import COEFFICIENTS, PointMasses, advance, air_at, conditions, flat_index, near, rates_at, redo
+from tolerance.physics import point_mass
+from tolerance.physics.point_mass import ALIVE, END, MID, S_COEFFICIENTS, S_Q, S_V, flat_index
+from tolerance.physics.trajectory import PointMasses
 
-# Rows of a block's trajectory state (flat argument, trajectory.flat_index): h, V, gamma and
-# their rates at the last sample; its Mach interval (nodes, each coefficient's value at the left
-# node and slope, COEFFICIENTS order); alive (1.0 / 0.0), whether to make the step or the sample
-# again, the last valid sample; the first highest q of the valid samples, its sample, q at the
+# Rows of a block's trajectory state (flat argument, point_mass.flat_index): point_mass's rows,
+# then the last valid sample; the first highest q of the valid samples, its sample, q at the
 # samples before and after it (after: once made), q at the last sample, the peak of -C_m_alpha q;
 # the max-q step of that sample once settled, the max-q step so far.
-H, V, GAMMA, H_DOT, V_DOT, GAMMA_DOT, MACH_LO, MACH_HI = range(8)
-VALUES, SLOPES = MACH_HI + 1, MACH_HI + 1 + len(COEFFICIENTS)
-ALIVE, AGAIN, LAST = SLOPES + len(COEFFICIENTS), SLOPES + len(COEFFICIENTS) + 1, SLOPES + len(COEFFICIENTS) + 2
-Q_TOP, I_TOP, Q_BEFORE, Q_AFTER, Q_LAST, STIFF, K_TOP, K_MAX = range(LAST + 1, LAST + 9)
+LAST, Q_TOP, I_TOP, Q_BEFORE, Q_AFTER, Q_LAST, STIFF, K_TOP, K_MAX = range(point_mass.N_ROWS, point_mass.N_ROWS + 9)
 # Then the samples held per vehicle, slots of N_FLIGHT rows (F_*): slot s holds sample base + s,
 # base the sample at or before the current step's middle.
 N_SLOTS = 4
@@ -74,73 +71,32 @@ def _ix(o, row, j):
 
 
 @inlined
-def _keep_interval(tw, o, j, i, vehicle, tables, nodes):
-    """Mach interval i of the block's vehicle j (vehicle `vehicle` of the tables) into its rows."""
-    tw[_ix(o, MACH_LO, j)], tw[_ix(o, MACH_HI, j)], _, _ = near(i, vehicle, tables, nodes)
-    for c in range(len(COEFFICIENTS)):
-        tw[_ix(o, VALUES + c, j)], tw[_ix(o, SLOPES + c, j)] = tables[vehicle, c, i, 0], tables[vehicle, c, i, 1]
-
-
-@inlined
-def _sampled(tw, o, j, h, v, gamma, rho, ca, cna, cma, cmq, clp, cl0, drag, constants):
-    """From a sample's conditions: its flight conditions F_* into the newest slot, the next
-    step's first trajectory rates (as trajectory.rates has them)."""
-    qbar = 0.5 * rho * v * v
-    f = flight_fields(qbar, v, ca, cna, cma, cmq, clp, cl0)
-    for r in range(N_FLIGHT):
-        tw[_ix(o, NEWEST + r, j)] = f[r]
-    tw[_ix(o, H_DOT, j)], tw[_ix(o, V_DOT, j)], tw[_ix(o, GAMMA_DOT, j)] = rates_at(h, v, gamma, qbar, ca, drag, constants)
-
-
-@inlined
-def _step_trajectories(tw, o, lo, m, again, drag, density, tables, nodes, cells, air, constants):
-    """One trajectory step of the block's vehicles (trajectory.advance from the last sample's
-    rates and Mach interval; the few whose stages leave it made again with the lookup)."""
+def _fields(tw, o, m, at):
+    """The flight conditions F_* of the block's sample `at` (point_mass rows MID or END, a
+    literal: constant rows) into the newest slot."""
     for j in range(m):
-        interval = (tw[_ix(o, MACH_LO, j)], tw[_ix(o, MACH_HI, j)], tw[_ix(o, VALUES, j)], tw[_ix(o, SLOPES, j)])
-        new_h, new_v, new_gamma, alive, inside = advance(
-            tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)], tw[_ix(o, ALIVE, j)], tw[_ix(o, H_DOT, j)],
-            tw[_ix(o, V_DOT, j)], tw[_ix(o, GAMMA_DOT, j)], interval, drag[lo + j], lo + j, density, tables, nodes, cells,
-            air, constants,
-        )  # fmt: skip
-        if inside > 0.0:
-            tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)], tw[_ix(o, ALIVE, j)] = new_h, new_v, new_gamma, alive
-        tw[_ix(o, AGAIN, j)] = 1.0 - inside
-    for t in range(redo(tw, o, m, AGAIN, BLOCK, again)):
-        j = again[t]
-        tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)], tw[_ix(o, ALIVE, j)], _ = advance(
-            tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)], tw[_ix(o, ALIVE, j)], tw[_ix(o, H_DOT, j)],
-            tw[_ix(o, V_DOT, j)], tw[_ix(o, GAMMA_DOT, j)], None, drag[lo + j], lo + j, density, tables, nodes, cells, air,
-            constants,
-        )  # fmt: skip
+        c = at + S_COEFFICIENTS
+        f = flight_fields(tw[_ix(o, at + S_Q, j)], tw[_ix(o, at + S_V, j)], tw[_ix(o, c, j)], tw[_ix(o, c + 1, j)],
+                          tw[_ix(o, c + 2, j)], tw[_ix(o, c + 3, j)], tw[_ix(o, c + 4, j)], tw[_ix(o, c + 5, j)])  # fmt: skip
+        for r in range(N_FLIGHT):
+            tw[_ix(o, NEWEST + r, j)] = f[r]
+
+
+@inlined
+def _make(tw, o, lo, m, i, again, drag, density, tables, nodes, cells, air, constants):
+    """Sample i of the block's trajectories into the newest slot: the entry, the middle of a
+    step (point_mass.step, which makes the step's end too) or its end; the last valid sample."""
+    if i == 0:
+        point_mass.sample(tw, o, lo, m, BLOCK, END, True, again, drag, density, tables, nodes, cells, air, constants)
+        _fields(tw, o, m, END)
+        return
+    if i % 2 == 1:
+        point_mass.step(tw, o, lo, m, BLOCK, again, drag, density, tables, nodes, cells, air, constants)
+        _fields(tw, o, m, MID)
+    else:
+        _fields(tw, o, m, END)
     for j in range(m):
         tw[_ix(o, LAST, j)] += tw[_ix(o, ALIVE, j)]
-
-
-@inlined
-def _sample(tw, o, lo, m, again, drag, density, tables, nodes, cells, air, constants):
-    """The block's sample at its trajectories' state into the newest slot (trajectory.conditions,
-    the same to the bit): the coefficients from the last sample's Mach interval while Mach stays
-    in it, the few that leave it looked up again."""
-    n0, n_last = nodes[0], nodes[nodes.size - 1]
-    for j in range(m):
-        h, v, gamma = tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)]
-        rho, sound = air_at(h, lo + j, density, air, constants)
-        x = min(max(v / sound, n0), n_last)  # as aero.mach_interval has it
-        dx = x - tw[_ix(o, MACH_LO, j)]
-        _sampled(tw, o, j, h, v, gamma, rho, tw[_ix(o, VALUES, j)] + tw[_ix(o, SLOPES, j)] * dx,
-                 tw[_ix(o, VALUES + 1, j)] + tw[_ix(o, SLOPES + 1, j)] * dx,
-                 tw[_ix(o, VALUES + 2, j)] + tw[_ix(o, SLOPES + 2, j)] * dx,
-                 tw[_ix(o, VALUES + 3, j)] + tw[_ix(o, SLOPES + 3, j)] * dx,
-                 tw[_ix(o, VALUES + 4, j)] + tw[_ix(o, SLOPES + 4, j)] * dx,
-                 tw[_ix(o, VALUES + 5, j)] + tw[_ix(o, SLOPES + 5, j)] * dx, drag[lo + j], constants)  # fmt: skip
-        tw[_ix(o, AGAIN, j)] = 0.0 if (dx >= 0.0) & (x < tw[_ix(o, MACH_HI, j)]) else 1.0
-    for t in range(redo(tw, o, m, AGAIN, BLOCK, again)):
-        j = again[t]
-        h, v, gamma = tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)]
-        rho, _, _, ca, cna, cma, cmq, clp, cl0, i = conditions(h, v, lo + j, density, tables, nodes, cells, air, constants)
-        _keep_interval(tw, o, j, i, lo + j, tables, nodes)
-        _sampled(tw, o, j, h, v, gamma, rho, ca, cna, cma, cmq, clp, cl0, drag[lo + j], constants)
 
 
 @inlined
@@ -234,12 +190,12 @@ def _fused_kernel(
     lock_floor, tw, obs, max_q, max_roll_rate, stiffness,
 ):  # fmt: skip
     """RK4 of each vehicle's point-mass trajectory (the arguments up to n_samples as
-    PointMasses.arguments, sample step constants[5]) and of its angular motion and p (linear
+    PointMasses.arguments, sample step constants[point_mass.C_SAMPLE_STEP]) and of its angular motion and p (linear
     step dt; const, state as linear._linear_kernel takes them), vehicle i in block i // BLOCK,
     for the blocks [first, stop): into obs[:, i], its max-q step max_q[i], its largest |p|
     max_roll_rate[i] and the peak of -C_m_alpha q along its trajectory stiffness[i].
     tw : (n_blocks * N_TRAJ * BLOCK,) the blocks' trajectories."""
-    sample_dt = constants[5]
+    sample_dt = constants[point_mass.C_SAMPLE_STEP]
     for b in range(first, stop):
         o, lo = b * N_TRAJ * BLOCK, b * BLOCK
         m = min(BLOCK, h0.size - lo)
@@ -261,15 +217,12 @@ def _fused_kernel(
             for r in range(N_OBS):
                 ob[r, j] = obs[r, lo + j]
             p0[j] = x[4, j]
-            tw[_ix(o, H, j)], tw[_ix(o, V, j)], tw[_ix(o, GAMMA, j)] = h0[lo + j], v0[lo + j], gamma0[lo + j]
-            tw[_ix(o, ALIVE, j)], tw[_ix(o, LAST, j)], tw[_ix(o, STIFF, j)], tw[_ix(o, K_MAX, j)] = 1.0, 0.0, -np.inf, 0.0
-            tw[_ix(o, MACH_LO, j)], tw[_ix(o, MACH_HI, j)] = np.inf, np.inf  # no interval yet: the first sample looks up
+            tw[_ix(o, LAST, j)], tw[_ix(o, STIFF, j)], tw[_ix(o, K_MAX, j)] = 0.0, -np.inf, 0.0
+        point_mass.start(tw, o, lo, m, BLOCK, h0, v0, gamma0)
         made = 0  # samples made: slots hold samples made - N_SLOTS .. made - 1
         for i in range(N_SLOTS):
             _shift(tw, o, m)
-            if i > 0:
-                _step_trajectories(tw, o, lo, m, again, drag, density, tables, nodes, cells, air, constants)
-            _sample(tw, o, lo, m, again, drag, density, tables, nodes, cells, air, constants)
+            _make(tw, o, lo, m, i, again, drag, density, tables, nodes, cells, air, constants)
             _track(tw, o, m, i)
             _settle(tw, o, m, last, sample_dt, dt)
             made += 1
@@ -282,8 +235,7 @@ def _fused_kernel(
             while made - N_SLOTS < int(x_mid):  # the next sample: slot 0 is the one at or before the middle
                 _shift(tw, o, m)
                 if made < n_samples:
-                    _step_trajectories(tw, o, lo, m, again, drag, density, tables, nodes, cells, air, constants)
-                    _sample(tw, o, lo, m, again, drag, density, tables, nodes, cells, air, constants)
+                    _make(tw, o, lo, m, made, again, drag, density, tables, nodes, cells, air, constants)
                     _track(tw, o, m, made)
                 else:  # the grid's end: the trajectories stop there
                     for j in range(m):

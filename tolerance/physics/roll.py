@@ -9,7 +9,7 @@ inside, so that the inner loops run across the block in SIMD and blocks spread o
   max-q step and trajectory, each reading its own row; a block that shares one trajectory and
   its mass properties computes p_cr, mu and the damping once per sample (`same`).
 - `integrate_roll_fused` integrates each vehicle's own point-mass trajectory in its block,
-  alongside p (trajectory.advance), so that a batch of distinct trajectories stores none of
+  alongside p (point_mass.step), so that a batch of distinct trajectories stores none of
   them. Its max q is not known in advance: the figures "through max q" are copied aside at
   each new highest q.
 
@@ -36,18 +36,9 @@ import numpy as np
 from tolerance.physics import observe
 from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
-from tolerance.physics.trajectory import (
-    COEFFICIENTS,
-    FlightConditions,
-    PointMasses,
-    advance,
-    air_at,
-    conditions,
-    flat_index,
-    near,
-    rates_at,
-    redo,
-)
+from tolerance.physics import point_mass
+from tolerance.physics.point_mass import C_SAMPLE_STEP, END, MID, S_COEFFICIENTS, S_Q, S_RHO, S_V, flat_index
+from tolerance.physics.trajectory import FlightConditions, PointMasses
 from tolerance.physics.trim import (
     critical_roll_rate,
     damping_ratio,
@@ -85,14 +76,11 @@ PCR, PER_PCR, MU, ALPHA0, BETA0, DAMP, ACCEL, LOAD, QBAR, TORQUE = range(10)
 N_TERMS = 10
 TERMS = LAST_STEP + 1  # row TERMS + s * N_TERMS + term: sample slot s = 0, 1, 2
 N_STORED = TERMS + 3 * N_TERMS
-# Fused: h, V, gamma, their rates there; the Mach interval of the last sample (its nodes, each
-# coefficient's value at the left one and slope, COEFFICIENTS order); alive (1.0 / 0.0),
-# whether to make the step or the sample again, last valid sample, highest q so far and the step
-# it belongs to, the step whose figures are kept aside (the max-q step), whether to keep them.
-N_COEFFICIENTS = len(COEFFICIENTS)
-H, V, GAMMA, H_DOT, V_DOT, GAMMA_DOT, MACH_LO, MACH_HI = range(N_STORED, N_STORED + 8)
-VALUES, SLOPES = MACH_HI + 1, MACH_HI + 1 + N_COEFFICIENTS
-ALIVE, AGAIN, LAST, Q_TOP, K_TOP, K_MAX, ASIDE = range(SLOPES + N_COEFFICIENTS, SLOPES + N_COEFFICIENTS + 7)
+# Fused: its trajectories' rows (point_mass, from row PM); the last valid sample, highest q so
+# far and the step it belongs to, the step whose figures are kept aside (the max-q step), whether
+# to keep them.
+PM = N_STORED
+LAST, Q_TOP, K_TOP, K_MAX, ASIDE = range(PM + point_mass.N_ROWS, PM + point_mass.N_ROWS + 5)
 N_FUSED = ASIDE + 1
 
 
@@ -369,54 +357,22 @@ def _stored_kernel(
 
 
 @inlined
-def _keep_interval(work, o, j, i, vehicle, tables, nodes):
-    """Mach interval i of the block's vehicle j (vehicle `vehicle` of the tables) into its rows."""
-    work[_ix(o, MACH_LO, j)], work[_ix(o, MACH_HI, j)], _, _ = near(i, vehicle, tables, nodes)
-    for c in range(N_COEFFICIENTS):
-        work[_ix(o, VALUES + c, j)], work[_ix(o, SLOPES + c, j)] = tables[vehicle, c, i, 0], tables[vehicle, c, i, 1]
-
-
-@inlined
-def _sampled(work, o, j, s, h, v, gamma, rho, ca, cna, cma, cmq, clp, cl0, drag, constants):
-    """From a sample's conditions: the roll equation's terms into slot s, and the next step's
-    first trajectory rates (as trajectory.rates has them)."""
-    qbar = 0.5 * rho * v * v
-    _set_terms(work, o, j, s, _flight_terms_of(work, o, j, qbar, rho, v, cna, cma, cmq, clp, cl0), qbar, ca)
-    work[_ix(o, H_DOT, j)], work[_ix(o, V_DOT, j)], work[_ix(o, GAMMA_DOT, j)] = rates_at(h, v, gamma, qbar, ca, drag, constants)
-
-
-@inlined
-def _sample(work, o, lo, m, k, s, again, drag, density, tables, nodes, cells, air, constants):
-    """The fused kernel's sample 2k + s of its block (offset o, vehicles lo .. lo + m): its
-    conditions (trajectory.conditions, the same to the bit) into `_sampled`, the highest q and
-    the last valid sample. The coefficients come from the last sample's Mach interval while
-    Mach stays in it; the few that leave it are looked up again (into again[:count]).
-    Called with a literal s, so that every row is a constant: the compiler then knows that
-    the rows do not overlap, without tests that would be too many to vectorise the loops."""
-    n0, n_last = nodes[0], nodes[nodes.size - 1]
+def _take(work, o, m, k, s, at):
+    """The fused kernel's sample 2k + s of its block (its trajectories' rows `at`, MID or END):
+    the roll equation's terms into slot s, the highest q and the last valid sample. Called with
+    literal s and `at`, so that every row is a constant: the compiler then knows that the rows
+    do not overlap, without tests that would be too many to vectorise the loops."""
     for j in range(m):
-        h, v, gamma = work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)]
-        rho, sound = air_at(h, lo + j, density, air, constants)
-        x = min(max(v / sound, n0), n_last)  # as trajectory.mach_interval has it
-        dx = x - work[_ix(o, MACH_LO, j)]
-        _sampled(work, o, j, s, h, v, gamma, rho, work[_ix(o, VALUES, j)] + work[_ix(o, SLOPES, j)] * dx,
-                 work[_ix(o, VALUES + 1, j)] + work[_ix(o, SLOPES + 1, j)] * dx,
-                 work[_ix(o, VALUES + 2, j)] + work[_ix(o, SLOPES + 2, j)] * dx,
-                 work[_ix(o, VALUES + 3, j)] + work[_ix(o, SLOPES + 3, j)] * dx,
-                 work[_ix(o, VALUES + 4, j)] + work[_ix(o, SLOPES + 4, j)] * dx,
-                 work[_ix(o, VALUES + 5, j)] + work[_ix(o, SLOPES + 5, j)] * dx, drag[lo + j], constants)  # fmt: skip
-        work[_ix(o, AGAIN, j)] = 0.0 if (dx >= 0.0) & (x < work[_ix(o, MACH_HI, j)]) else 1.0
-    for t in range(redo(work, o, m, AGAIN, BLOCK, again)):
-        j = again[t]
-        h, v, gamma = work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)]
-        rho, _, _, ca, cna, cma, cmq, clp, cl0, i = conditions(h, v, lo + j, density, tables, nodes, cells, air, constants)
-        _keep_interval(work, o, j, i, lo + j, tables, nodes)
-        _sampled(work, o, j, s, h, v, gamma, rho, ca, cna, cma, cmq, clp, cl0, drag[lo + j], constants)
+        q, rho, v = work[_ix(o, PM + at + S_Q, j)], work[_ix(o, PM + at + S_RHO, j)], work[_ix(o, PM + at + S_V, j)]
+        c = PM + at + S_COEFFICIENTS
+        terms = _flight_terms_of(work, o, j, q, rho, v, work[_ix(o, c + 1, j)], work[_ix(o, c + 2, j)], work[_ix(o, c + 3, j)],
+                                 work[_ix(o, c + 4, j)], work[_ix(o, c + 5, j)])  # fmt: skip
+        _set_terms(work, o, j, s, terms, q, work[_ix(o, c, j)])
     for j in range(m):  # apart: loops of fewer rows vectorise
-        qbar = work[_ix(o, TERMS + s * N_TERMS + QBAR, j)]
-        if (work[_ix(o, ALIVE, j)] > 0.0) & ((s == 0) | (qbar > work[_ix(o, Q_TOP, j)])):
+        qbar, alive = work[_ix(o, TERMS + s * N_TERMS + QBAR, j)], work[_ix(o, PM + point_mass.ALIVE, j)]
+        if (alive > 0.0) & ((s == 0) | (qbar > work[_ix(o, Q_TOP, j)])):
             work[_ix(o, Q_TOP, j)], work[_ix(o, K_TOP, j)] = qbar, k + 1.0 if s > 0 else 0.0
-        work[_ix(o, LAST, j)] += work[_ix(o, ALIVE, j)] if s > 0 else 0.0
+        work[_ix(o, LAST, j)] += alive if s > 0 else 0.0
 
 
 @block_kernel
@@ -424,8 +380,8 @@ def _fused_kernel(
     first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, per_vehicle, lock_floor,
     fresh, work, obs, max_q_step,
 ):  # fmt: skip
-    """RK4 of each vehicle's point-mass trajectory (trajectory.advance, the arguments up to
-    n_samples as PointMasses.arguments) and of its p, vehicle i in block i // BLOCK, for the
+    """Each vehicle's point-mass trajectory (point_mass.step, the arguments up to n_samples as
+    PointMasses.arguments) and RK4 of its p, vehicle i in block i // BLOCK, for the
     blocks [first, stop), into obs[:, i] and max_q_step[i]; work : (n_blocks * N_FUSED * BLOCK,)
     the blocks' rows.
 
@@ -433,7 +389,8 @@ def _fused_kernel(
     (at most the last step), as FlightConditions.max_q_index and integrate_roll have it: the
     observations are made as if every step were through max q, and copied aside after the
     step each new highest q belongs to; the load factor's maximum is the whole run's."""
-    dt = 2.0 * constants[5]
+    dt = 2.0 * constants[C_SAMPLE_STEP]
+    arrays = (drag, density, tables, nodes, cells, air, constants)
     for b in range(first, stop):
         o, lo = b * N_FUSED * BLOCK, b * BLOCK
         ob, aside = np.empty((N_OBS, BLOCK)), np.empty((N_OBS, BLOCK))
@@ -442,40 +399,22 @@ def _fused_kernel(
         for j in range(m):
             members[j] = lo + j
         _start(work, o, ob, m, members, per_vehicle, fresh)
+        pm = o + PM * BLOCK  # the block's trajectories
+        point_mass.start(work, pm, lo, m, BLOCK, h0, v0, gamma0)
         for j in range(m):
-            work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)] = h0[lo + j], v0[lo + j], gamma0[lo + j]
-            work[_ix(o, ALIVE, j)], work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)], work[_ix(o, K_MAX, j)] = 1.0, 0.0, 0.0, 0.0
-            work[_ix(o, MACH_LO, j)], work[_ix(o, MACH_HI, j)] = np.inf, np.inf  # no interval yet: the first sample looks up
+            work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)], work[_ix(o, K_MAX, j)] = 0.0, 0.0, 0.0
         tilted = _tilted(work, o, m)
         for k in range((n_samples - 1) // 2 + 1):
             for s in range(0 if k == 0 else 1, min(3, n_samples - 2 * k)):  # samples 2k + s
-                if s > 0:
-                    for j in range(m):
-                        interval = (work[_ix(o, MACH_LO, j)], work[_ix(o, MACH_HI, j)], work[_ix(o, VALUES, j)],
-                                    work[_ix(o, SLOPES, j)])  # fmt: skip
-                        new_h, new_v, new_gamma, alive, inside = advance(
-                            work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)], work[_ix(o, ALIVE, j)],
-                            work[_ix(o, H_DOT, j)], work[_ix(o, V_DOT, j)], work[_ix(o, GAMMA_DOT, j)], interval,
-                            drag[lo + j], lo + j, density, tables, nodes, cells, air, constants,
-                        )  # fmt: skip
-                        if inside > 0.0:
-                            work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)] = new_h, new_v, new_gamma
-                            work[_ix(o, ALIVE, j)] = alive
-                        work[_ix(o, AGAIN, j)] = 1.0 - inside
-                    for t in range(redo(work, o, m, AGAIN, BLOCK, again)):  # stages that left the Mach interval
-                        j = again[t]
-                        work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)], work[_ix(o, ALIVE, j)], _ = advance(
-                            work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)], work[_ix(o, ALIVE, j)],
-                            work[_ix(o, H_DOT, j)], work[_ix(o, V_DOT, j)], work[_ix(o, GAMMA_DOT, j)], None, drag[lo + j],
-                            lo + j, density, tables, nodes, cells, air, constants,
-                        )  # fmt: skip
-                # a slot number the compiler sees as a constant: constant rows (see _sample)
+                # a slot number the compiler sees as a constant: constant rows (see _take)
                 if s == 0:
-                    _sample(work, o, lo, m, k, 0, again, drag, density, tables, nodes, cells, air, constants)
-                elif s == 1:
-                    _sample(work, o, lo, m, k, 1, again, drag, density, tables, nodes, cells, air, constants)
+                    point_mass.sample(work, pm, lo, m, BLOCK, END, True, again, *arrays)
+                    _take(work, o, m, k, 0, END)
+                elif s == 1:  # the step makes samples 2k + 1 and 2k + 2
+                    point_mass.step(work, pm, lo, m, BLOCK, again, *arrays)
+                    _take(work, o, m, k, 1, MID)
                 else:
-                    _sample(work, o, lo, m, k, 2, again, drag, density, tables, nodes, cells, air, constants)
+                    _take(work, o, m, k, 2, END)
             for j in range(m):
                 last, top = work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)]
                 # step k is the max-q step so far: a new highest q at samples 2k - 1 or 2k, or at

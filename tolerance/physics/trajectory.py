@@ -1,13 +1,14 @@
 """Point-mass (3-DOF) ballistic re-entry, the trajectory of the analytical roll program.
 
 Drag is the axial force C_A q S (small incidence); no lift. Flat earth with constant g, or a
-non-rotating spherical earth with inverse-square gravity. Trajectories are integrated by
-fixed-step RK4 on one time grid, each stopping at the end altitude. The compiled kernel walks
+non-rotating spherical earth with inverse-square gravity. Trajectories are sampled on one time
+grid, integrated by RK4 with a step of two samples and each stopping at the end altitude
+(tolerance.physics.point_mass: the equations, the step and the sample between). This module
+holds the entries as the kernels take them (`point_masses`), the stored kernel, which walks
 blocks of trajectories with the time loop outside and the trajectories inside, so the inner
-loop runs across the block in SIMD (exp, sin and cos from tolerance.physics.elementary, table
-lookups by index) and blocks spread over the cores. `advance` and `conditions` are the
-per-trajectory step and sample, which the analytical program's fused kernel
-(tolerance.physics.roll) calls too: a trajectory is the same to the bit in either.
+loop runs across the block in SIMD and blocks spread over the cores, and the samples it
+stores (`FlightConditions`). The fused kernels of the analytical program and the linear model
+make the same samples with the same functions: a trajectory is the same to the bit in either.
 """
 
 from __future__ import annotations
@@ -16,10 +17,11 @@ from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
-from tolerance.physics import elementary
-from tolerance.physics.aero import TABLES, AeroTables, MachGrid, mach_interval
+from tolerance.physics import point_mass
+from tolerance.physics.aero import AeroTables, MachGrid, mach_interval
 from tolerance.physics.atmosphere import Atmosphere, StandardAtmosphere, tabulate_atmosphere
 from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
+from tolerance.physics.point_mass import ALIVE, COEFFICIENTS, END, MID, N_ROWS, N_SAMPLED, coefficient, flat_index
 
 
 @dataclass(frozen=True)
@@ -86,16 +88,17 @@ class FlightConditions:
         return (i + shift) * self.step_s
 
 
-COEFFICIENTS = TABLES  # the coefficient histories, in the order of the kernels' tables
-# Rows of the sampled conditions (the stored kernel's output) and, after them, of the kernels'
-# work arrays: whether each trajectory is still above the end altitude, its last valid sample.
-H, V, GAMMA, RHO, Q, MACH = range(6)
-N_SAMPLED = MACH + 1 + len(COEFFICIENTS)
-ALIVE, LAST, AGAIN = N_SAMPLED, N_SAMPLED + 1, N_SAMPLED + 2  # AGAIN: the step is to be made again (advance)
-N_WORK = AGAIN + 1
+# The stored kernel's work rows: point_mass's, then each trajectory's last valid sample.
+LAST = N_ROWS
+N_WORK = LAST + 1
 TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far below the ground and above the entry
 TABLE_STEP_FT = 10.0  # tolerance.physics.atmosphere.tabulate_atmosphere's step
 BLOCK = 64  # trajectories per block of the stored kernel
+
+
+@ir_inlined
+def _ix(o, row, j):
+    return flat_index(o, row, j, BLOCK)
 
 
 @dataclass(frozen=True)
@@ -109,7 +112,7 @@ class PointMasses:
     `shared` holds the arrays every trajectory reads: the Mach grid's nodes and cells, and
     `air` (n_grid, 4): per 10-ft altitude cell rho, the step of ln(rho) to the next cell (the
     1976 standard), the speed of sound and its step. `constants` the
-    scalars (see `rates`). Arrays and scalars are kept apart because numba vectorises the
+    scalars (point_mass.C_*). Arrays and scalars are kept apart because numba vectorises the
     kernels only when no array comes inside a tuple. n_samples : length of the time grid."""
 
     altitude_ft: np.ndarray
@@ -183,9 +186,12 @@ def point_masses(
     # be computed beside the table in every vectorised stage)
     density = np.stack([np.log(params[0]), 1.0 / params[1]], axis=1) if formula else None
     grid = MachGrid.of(aero.mach)
-    constants = (grid.per_cell, float(round(table.h0_ft / table.step_ft)), 1.0 / table.step_ft, float(earth.radius_ft or 0.0),
-                 float(earth.gravity_ft_s2), float(step_s), float(end_altitude_ft))  # fmt: skip
-    return PointMasses(h0, v0, gamma0, area / mass, density, _interval_tables(grid, aero), (grid.nodes, grid.cells, air), constants,
+    constants = [0.0] * point_mass.N_CONSTANTS
+    constants[point_mass.C_PER_CELL], constants[point_mass.C_AIR_PER_FT] = grid.per_cell, 1.0 / table.step_ft
+    constants[point_mass.C_AIR_FIRST] = float(round(table.h0_ft / table.step_ft))
+    constants[point_mass.C_RADIUS], constants[point_mass.C_GRAVITY] = float(earth.radius_ft or 0.0), float(earth.gravity_ft_s2)
+    constants[point_mass.C_SAMPLE_STEP], constants[point_mass.C_END] = float(step_s), float(end_altitude_ft)
+    return PointMasses(h0, v0, gamma0, area / mass, density, _interval_tables(grid, aero), (grid.nodes, grid.cells, air), tuple(constants),
                        float(step_s), int(np.floor(max_time_s / step_s + 1e-9)) + 1)  # fmt: skip
 
 
@@ -196,136 +202,6 @@ def _interval_tables(grid: MachGrid, aero: AeroTables) -> np.ndarray:
                                                          for name in COEFFICIENTS], axis=1)))  # fmt: skip
 
 
-@ir_inlined
-def flat_index(o, row, j, block):
-    """Index in a flat work array of member j's `row`, for the block at offset o, rows of
-    `block` members. Unsigned: numba wraps a negative signed index, and that test on every
-    access keeps a loop that stores through it from vectorising; and the rows' distances are
-    constants, so the compiler needs no test of their overlap."""
-    return np.uint64(o + row * block + j)
-
-
-@ir_inlined
-def _ix(o, row, j):
-    return flat_index(o, row, j, BLOCK)
-
-
-@inlined
-def redo(work, o, m, row, block, members):
-    """How many of the block's m members (rows of `block`) have work row `row` > 0, their
-    indices into members[:count]: the few steps a kernel makes again, one at a time."""
-    count = 0
-    for j in range(m):
-        if work[flat_index(o, row, j, block)] > 0.0:
-            members[count] = j
-            count += 1
-    return count
-
-
-@inlined
-def air_at(h, j, density, air, constants):
-    """(rho, speed of sound) of trajectory j at altitude h: the speed of sound linear between
-    the 10-ft points of `air`, and ln(rho) too, or from the trajectory's exponential
-    atmosphere (`density`), the end intervals extended."""
-    x = h * constants[2]  # in table steps from 0 ft: the same for a vehicle whatever its batch's table spans
-    i = min(max(int(np.floor(x) - constants[1]), 0), air.shape[0] - 2)
-    f = x - (i + constants[1])
-    if density is None:
-        rho = air[i, 0] * elementary.exp_small(f * air[i, 1])
-    else:  # exponential atmospheres, one per trajectory
-        rho = elementary.exp(density[j, 0] - h * density[j, 1])
-    return rho, air[i, 2] + f * air[i, 3]
-
-
-@ir_inlined
-def _coefficient(tables, j, c, i, dx):
-    """Coefficient c of trajectory j at interval i, dx past its left node."""
-    return tables[j, c, i, 0] + tables[j, c, i, 1] * dx
-
-
-@inlined
-def rates_at(h, v, gamma, qbar, ca, drag, constants):
-    """(dh/dt, dV/dt, dgamma/dt) of a ballistic point mass with dynamic pressure qbar and
-    axial force coefficient ca; constants as in `rates` (radius 0: the flat earth)."""
-    radius, g0 = constants[3], constants[4]
-    per_r = 0.0 if radius == 0.0 else 1.0 / (radius + h)  # 1 / r of the flight-path equation
-    g = g0 if radius == 0.0 else g0 * (radius * per_r) ** 2
-    sin_g, cos_g = elementary.sincos(gamma)
-    return v * sin_g, -qbar * drag * ca - g * sin_g, (v * per_r - g / v) * cos_g
-
-
-@inlined
-def conditions(h, v, j, density, tables, nodes, cells, air, constants):
-    """(rho, q, Mach, C_A, C_N_alpha, C_m_alpha, C_mq, C_lp, C_l0, i) of trajectory j at (h, V), i
-    the Mach interval (see `near`)."""
-    rho, sound = air_at(h, j, density, air, constants)
-    mach = v / sound
-    i, dx = mach_interval(mach, nodes, cells, constants[0])
-    return (rho, 0.5 * rho * v * v, mach, _coefficient(tables, j, 0, i, dx), _coefficient(tables, j, 1, i, dx),
-            _coefficient(tables, j, 2, i, dx), _coefficient(tables, j, 3, i, dx), _coefficient(tables, j, 4, i, dx),
-            _coefficient(tables, j, 5, i, dx), i)  # fmt: skip
-
-
-@inlined
-def rates(h, v, gamma, drag, j, density, tables, nodes, cells, air, constants):
-    """(dh/dt, dV/dt, dgamma/dt, Mach interval) of trajectory j at (h, V, gamma).
-
-    constants : (Mach cells per unit Mach, the air table's first point in table steps from 0 ft
-    (a whole number), its points per ft, earth radius ft (0: flat), surface gravity ft/s^2,
-    time step s, end altitude ft)."""
-    rho, sound = air_at(h, j, density, air, constants)
-    i, dx = mach_interval(v / sound, nodes, cells, constants[0])
-    a, b, c = rates_at(h, v, gamma, 0.5 * rho * v * v, _coefficient(tables, j, 0, i, dx), drag, constants)
-    return a, b, c, i
-
-
-@inlined
-def near(i, j, tables, nodes):
-    """C_A's Mach interval i of trajectory j as `advance` takes it: its left node, its right
-    node (inf for the last), C_A at the left node and its slope."""
-    return nodes[i], (nodes[i + 1] if i < nodes.size - 2 else np.inf), tables[j, 0, i, 0], tables[j, 0, i, 1]
-
-
-@inlined
-def _rates_near(h, v, gamma, drag, j, density, air, constants, nodes, interval):
-    """`rates` with C_A from the interval [lo, hi) (`near`), and whether Mach is inside it (the
-    same C_A as `rates` then, to the bit): no lookup in the tables of Mach."""
-    lo, hi, ca, slope = interval
-    rho, sound = air_at(h, j, density, air, constants)
-    x = min(max(v / sound, nodes[0]), nodes[nodes.size - 1])
-    a, b, c = rates_at(h, v, gamma, 0.5 * rho * v * v, ca + slope * (x - lo), drag, constants)
-    return a, b, c, (x >= lo) & (x < hi)
-
-
-@inlined
-def advance(h, v, gamma, alive, a1, b1, c1, interval, drag, j, density, tables, nodes, cells, air, constants):
-    """One RK4 step of trajectory j from (h, V, gamma), whose rates (a1, b1, c1) and Mach
-    interval the caller has (`rates` or a sample's `conditions`): the new state, whether it is
-    still above the end altitude, 1.0 or 0.0 (a float, not a bool: see _kernel), and whether
-    its stages stayed in the interval (1.0 or 0.0). With an interval (`near`) the stages take
-    C_A from it, and a step whose stages leave it must be made again without (interval None),
-    as the kernels do for those few: the vectorised step looks nothing up by Mach. A finished
-    trajectory (alive 0.0) keeps its state."""
-    step, end = constants[5], constants[6]
-    if interval is None:
-        shared = (drag, j, density, tables, nodes, cells, air, constants)
-        a2, b2, c2, _ = rates(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
-        a3, b3, c3, _ = rates(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
-        a4, b4, c4, _ = rates(h + step * a3, v + step * b3, gamma + step * c3, *shared)
-        inside = True
-    else:
-        shared = (drag, j, density, air, constants, nodes, interval)
-        a2, b2, c2, in2 = _rates_near(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
-        a3, b3, c3, in3 = _rates_near(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
-        a4, b4, c4, in4 = _rates_near(h + step * a3, v + step * b3, gamma + step * c3, *shared)
-        inside = in2 & in3 & in4
-    new_h = h + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    ok = 1.0 if inside else 0.0
-    if (alive > 0.0) & (new_h > end):
-        return new_h, v + step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), gamma + step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), 1.0, ok
-    return h, v, gamma, 0.0, ok
-
-
 @block_kernel
 def _along(first, stop, mach, tables, nodes, cells, per_cell, out):
     """out[c, j, k]: coefficient c of table j at Mach mach[j, k] (the kernels' lookup), j in
@@ -334,67 +210,55 @@ def _along(first, stop, mach, tables, nodes, cells, per_cell, out):
         for k in range(mach.shape[1]):
             i, dx = mach_interval(mach[j, k], nodes, cells, per_cell)
             for c in range(out.shape[0]):
-                out[c, j, k] = _coefficient(tables, j, c, i, dx)
+                out[c, j, k] = coefficient(tables, j, c, i, dx)
 
 
 @block_kernel
-def _kernel(first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, work, last,
-            out):  # fmt: skip
-    """RK4 of the trajectories of blocks [first, stop) of BLOCK over n_samples: last[j], each
-    one's last valid sample, and, when `out` has n_samples, out[:, j, k] the rows of the
-    sampled conditions (a finished trajectory repeats its last sample).
+def _kernel(first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, work, last, out):
+    """The trajectories of blocks [first, stop) of BLOCK over n_samples (point_mass.step):
+    last[j], each one's last valid sample, and, when `out` has n_samples, out[:, j, k] the rows
+    of the sampled conditions (a finished trajectory repeats its last sample).
 
     work : (n_blocks * N_WORK * BLOCK,) the blocks' state, block b from b * N_WORK * BLOCK
-    (flat_index). The loops over trajectories vectorise, table lookups and all, by the rules
-    in tolerance.physics.roll's docstring."""
+    (point_mass.flat_index, rows point_mass.N_ROWS and LAST). The loops over trajectories
+    vectorise, table lookups and all, by the rules in tolerance.physics.roll's docstring."""
     store = out.shape[2] > 0
+    arrays = (drag, density, tables, nodes, cells, air, constants)
     for b in range(first, stop):
         o, lo = b * N_WORK * BLOCK, b * BLOCK
         again = np.empty(BLOCK, dtype=np.int64)
         m = min(BLOCK, h0.size - lo)
+        point_mass.start(work, o, lo, m, BLOCK, h0, v0, gamma0)
+        point_mass.sample(work, o, lo, m, BLOCK, END, True, again, *arrays)
         for j in range(m):
-            work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)] = h0[lo + j], v0[lo + j], gamma0[lo + j]
-            work[_ix(o, ALIVE, j)], work[_ix(o, LAST, j)] = 1.0, 0.0
+            work[_ix(o, LAST, j)] = 0.0
         running = m  # trajectories still above the end altitude
         for k in range(n_samples):
+            if k % 2 == 1 and running > 0:
+                point_mass.step(work, o, lo, m, BLOCK, again, *arrays)
             if k > 0 and running > 0:
-                for j in range(m):
-                    h, v, gamma = work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)]
-                    a1, b1, c1, i = rates(h, v, gamma, drag[lo + j], lo + j, density, tables, nodes, cells, air, constants)
-                    new_h, new_v, new_gamma, alive, inside = advance(
-                        h, v, gamma, work[_ix(o, ALIVE, j)], a1, b1, c1, near(i, lo + j, tables, nodes), drag[lo + j], lo + j,
-                        density, tables, nodes, cells, air, constants,
-                    )  # fmt: skip
-                    if inside > 0.0:
-                        work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)] = new_h, new_v, new_gamma
-                        work[_ix(o, ALIVE, j)] = alive
-                    work[_ix(o, AGAIN, j)] = 1.0 - inside
-                for t in range(redo(work, o, m, AGAIN, BLOCK, again)):  # steps whose stages left their Mach interval
-                    j = again[t]
-                    h, v, gamma = work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)]
-                    a1, b1, c1, _ = rates(h, v, gamma, drag[lo + j], lo + j, density, tables, nodes, cells, air, constants)
-                    work[_ix(o, H, j)], work[_ix(o, V, j)], work[_ix(o, GAMMA, j)], work[_ix(o, ALIVE, j)], _ = advance(
-                        h, v, gamma, work[_ix(o, ALIVE, j)], a1, b1, c1, None, drag[lo + j], lo + j, density, tables, nodes,
-                        cells, air, constants,
-                    )  # fmt: skip
                 running = 0
                 for j in range(m):  # apart: these in the loop above keep it from vectorising
-                    work[_ix(o, LAST, j)] += work[_ix(o, ALIVE, j)]  # alive after step k: its last valid sample is k
+                    work[_ix(o, LAST, j)] += work[_ix(o, ALIVE, j)]  # alive after sample k: its last valid sample is k
                     running += work[_ix(o, ALIVE, j)] > 0.0
             if store:
-                if k == 0 or running > 0:  # else every state is as it was: the same sample
-                    for j in range(m):
-                        (work[_ix(o, RHO, j)], work[_ix(o, Q, j)], work[_ix(o, MACH, j)], work[_ix(o, MACH + 1, j)],
-                         work[_ix(o, MACH + 2, j)], work[_ix(o, MACH + 3, j)], work[_ix(o, MACH + 4, j)],
-                         work[_ix(o, MACH + 5, j)], work[_ix(o, MACH + 6, j)], _) = conditions(
-                             work[_ix(o, H, j)], work[_ix(o, V, j)], lo + j, density, tables, nodes, cells, air, constants)  # fmt: skip
-                for r in range(N_SAMPLED):
-                    for j in range(m):
-                        out[r, lo + j, k] = work[_ix(o, r, j)]
+                # a step's middle, or its end; when none runs, every state is the last END
+                if k % 2 == 1 and running > 0:
+                    _store(work, o, lo, m, k, MID, out)
+                else:
+                    _store(work, o, lo, m, k, END, out)
             elif running == 0:
                 break
         for j in range(m):
             last[lo + j] = work[_ix(o, LAST, j)]
+
+
+@inlined
+def _store(work, o, lo, m, k, at, out):
+    """The sample of rows `at` (a literal) of the block's trajectories into out[:, lo + j, k]."""
+    for r in range(N_SAMPLED):
+        for j in range(m):
+            out[r, lo + j, k] = work[_ix(o, at + r, j)]
 
 
 def integrate(entries: PointMasses) -> FlightConditions:

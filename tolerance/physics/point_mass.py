@@ -1,0 +1,262 @@
+"""The point-mass equations and their step as compiled code, for the kernels that fly a block
+of trajectories: the stored one (tolerance.physics.trajectory) and the fused ones of the
+analytical program and the linear model (tolerance.physics.roll, linear_fused). Each makes its
+samples with `start`, `sample` and `step` on the rows below, so a trajectory's samples are the
+same to the bit whichever kernel flies it.
+
+The scheme: classical RK4 with a step of two samples (the roll step), the sample between two
+steps from the cubic Hermite interpolant of the state and its rates at both ends (the dense
+output of a smooth solution: error O(step^4), against RK4's O(step^4) globally), so that a
+step costs three evaluations of the rates and two samples' conditions where two steps of one
+sample cost six and two. Chosen by the convergence study of docs/batched-kernels.md ("The
+point-mass step"). A step whose end falls at or below the end altitude is not made: the
+trajectory ends at its last step's end, both of that step's samples valid (`ALIVE`), and its
+later samples repeat it (a step from a finished state, and the Hermite sample of two equal
+ends, give that state to the bit).
+
+Rows of a block's state (a flat argument, `flat_index` with the kernel's block size; a kernel
+puts rows of its own after N_ROWS): the samples at the middle (MID) and end (END) of the last
+step, N_SAMPLED rows each (h, V, gamma, rho, q, Mach, the coefficients: SAMPLED_AT + S_*), END
+also the state; the rates at END and the state and rates at the step's start (OLD_*); C_A's Mach
+interval kept from the last sample looked up (its nodes, each coefficient's value at the left
+node and slope, COEFFICIENTS order); ALIVE (1.0 / 0.0), AGAIN (1.0: redo one at a time).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tolerance.physics import elementary
+from tolerance.physics.aero import TABLES, mach_interval
+from tolerance.physics.block_kernels import inlined, ir_inlined
+
+COEFFICIENTS = TABLES  # the coefficient histories, in the order of the kernels' tables
+N_COEFFICIENTS = len(COEFFICIENTS)
+# PointMasses.constants: Mach cells per unit Mach, the air table's first point in table steps
+# from 0 ft (a whole number), its points per ft, earth radius ft (0: flat), surface gravity
+# ft/s^2, the sample step s (half the RK4 step), end altitude ft.
+C_PER_CELL, C_AIR_FIRST, C_AIR_PER_FT, C_RADIUS, C_GRAVITY, C_SAMPLE_STEP, C_END = range(7)
+N_CONSTANTS = C_END + 1
+# Rows of a sample, from its first row: the state, then its conditions (trajectory.FlightConditions).
+S_H, S_V, S_GAMMA, S_RHO, S_Q, S_MACH = range(6)
+S_COEFFICIENTS = S_MACH + 1
+N_SAMPLED = S_COEFFICIENTS + N_COEFFICIENTS
+MID, END = 0, N_SAMPLED  # first rows of the two samples
+H_DOT, V_DOT, GAMMA_DOT = range(2 * N_SAMPLED, 2 * N_SAMPLED + 3)
+OLD_H, OLD_V, OLD_GAMMA, OLD_H_DOT, OLD_V_DOT, OLD_GAMMA_DOT, MACH_LO, MACH_HI = range(GAMMA_DOT + 1, GAMMA_DOT + 9)
+VALUES, SLOPES = MACH_HI + 1, MACH_HI + 1 + N_COEFFICIENTS
+ALIVE, AGAIN = SLOPES + N_COEFFICIENTS, SLOPES + N_COEFFICIENTS + 1
+N_ROWS = AGAIN + 1
+
+
+@ir_inlined
+def flat_index(o, row, j, block):
+    """Index in a flat work array of member j's `row`, for the block at offset o, rows of
+    `block` members. Unsigned: numba wraps a negative signed index, and that test on every
+    access keeps a loop that stores through it from vectorising; and the rows' distances are
+    constants, so the compiler needs no test of their overlap."""
+    return np.uint64(o + row * block + j)
+
+
+@inlined
+def redo(work, o, m, row, block, members):
+    """How many of the block's m members (rows of `block`) have work row `row` > 0, their
+    indices into members[:count]: the few steps a kernel makes again, one at a time."""
+    count = 0
+    for j in range(m):
+        if work[flat_index(o, row, j, block)] > 0.0:
+            members[count] = j
+            count += 1
+    return count
+
+
+@inlined
+def air_at(h, j, density, air, constants):
+    """(rho, speed of sound) of trajectory j at altitude h: the speed of sound linear between
+    the 10-ft points of `air`, and ln(rho) too, or from the trajectory's exponential
+    atmosphere (`density`), the end intervals extended."""
+    x = h * constants[C_AIR_PER_FT]  # in table steps from 0 ft: the same for a vehicle whatever its batch's table spans
+    i = min(max(int(np.floor(x) - constants[C_AIR_FIRST]), 0), air.shape[0] - 2)
+    f = x - (i + constants[C_AIR_FIRST])
+    if density is None:
+        rho = air[i, 0] * elementary.exp_small(f * air[i, 1])
+    else:  # exponential atmospheres, one per trajectory
+        rho = elementary.exp(density[j, 0] - h * density[j, 1])
+    return rho, air[i, 2] + f * air[i, 3]
+
+
+@ir_inlined
+def coefficient(tables, j, c, i, dx):
+    """Coefficient c of trajectory j at interval i, dx past its left node."""
+    return tables[j, c, i, 0] + tables[j, c, i, 1] * dx
+
+
+@inlined
+def rates_at(h, v, gamma, qbar, ca, drag, constants):
+    """(dh/dt, dV/dt, dgamma/dt) of a ballistic point mass with dynamic pressure qbar and
+    axial force coefficient ca (radius 0: the flat earth)."""
+    radius, g0 = constants[C_RADIUS], constants[C_GRAVITY]
+    per_r = 0.0 if radius == 0.0 else 1.0 / (radius + h)  # 1 / r of the flight-path equation
+    g = g0 if radius == 0.0 else g0 * (radius * per_r) ** 2
+    sin_g, cos_g = elementary.sincos(gamma)
+    return v * sin_g, -qbar * drag * ca - g * sin_g, (v * per_r - g / v) * cos_g
+
+
+@inlined
+def conditions(h, v, j, density, tables, nodes, cells, air, constants):
+    """(rho, q, Mach, C_A, C_N_alpha, C_m_alpha, C_mq, C_lp, C_l0, i) of trajectory j at (h, V), i
+    the Mach interval."""
+    rho, sound = air_at(h, j, density, air, constants)
+    mach = v / sound
+    i, dx = mach_interval(mach, nodes, cells, constants[C_PER_CELL])
+    return (rho, 0.5 * rho * v * v, mach, coefficient(tables, j, 0, i, dx), coefficient(tables, j, 1, i, dx),
+            coefficient(tables, j, 2, i, dx), coefficient(tables, j, 3, i, dx), coefficient(tables, j, 4, i, dx),
+            coefficient(tables, j, 5, i, dx), i)  # fmt: skip
+
+
+@inlined
+def rates(h, v, gamma, drag, j, density, tables, nodes, cells, air, constants):
+    """(dh/dt, dV/dt, dgamma/dt) of trajectory j at (h, V, gamma), C_A looked up by Mach."""
+    rho, sound = air_at(h, j, density, air, constants)
+    i, dx = mach_interval(v / sound, nodes, cells, constants[C_PER_CELL])
+    return rates_at(h, v, gamma, 0.5 * rho * v * v, coefficient(tables, j, 0, i, dx), drag, constants)
+
+
+@inlined
+def _rates_near(h, v, gamma, drag, j, density, air, constants, nodes, interval):
+    """`rates` with C_A from the interval (left node, right node, C_A at the left one, its
+    slope), and whether Mach is inside it (the same C_A as `rates` then, to the bit)."""
+    lo, hi, ca, slope = interval
+    rho, sound = air_at(h, j, density, air, constants)
+    x = min(max(v / sound, nodes[0]), nodes[nodes.size - 1])
+    a, b, c = rates_at(h, v, gamma, 0.5 * rho * v * v, ca + slope * (x - lo), drag, constants)
+    return a, b, c, (x >= lo) & (x < hi)
+
+
+@inlined
+def advance(h, v, gamma, alive, a1, b1, c1, interval, drag, j, density, tables, nodes, cells, air, constants):
+    """One RK4 step (two samples) of trajectory j from (h, V, gamma), whose rates (a1, b1, c1)
+    the caller has: the new state, whether it is still above the end altitude, 1.0 or 0.0 (a
+    float, not a bool, for the kernels' stores), and whether its stages stayed in the interval
+    (1.0 or 0.0). With an interval the stages take C_A from it, and a step whose stages leave
+    it must be made again without (interval None): the vectorised step looks nothing up by
+    Mach. A finished trajectory (alive 0.0) keeps its state."""
+    step, end = 2.0 * constants[C_SAMPLE_STEP], constants[C_END]
+    if interval is None:
+        shared = (drag, j, density, tables, nodes, cells, air, constants)
+        a2, b2, c2 = rates(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
+        a3, b3, c3 = rates(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
+        a4, b4, c4 = rates(h + step * a3, v + step * b3, gamma + step * c3, *shared)
+        inside = True
+    else:
+        shared = (drag, j, density, air, constants, nodes, interval)
+        a2, b2, c2, in2 = _rates_near(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
+        a3, b3, c3, in3 = _rates_near(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
+        a4, b4, c4, in4 = _rates_near(h + step * a3, v + step * b3, gamma + step * c3, *shared)
+        inside = in2 & in3 & in4
+    new_h = h + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    ok = 1.0 if inside else 0.0
+    if (alive > 0.0) & (new_h > end):
+        return new_h, v + step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), gamma + step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), 1.0, ok
+    return h, v, gamma, 0.0, ok
+
+
+@inlined
+def hermite_middle(y0, f0, y1, f1, step):
+    """The cubic Hermite interpolant of (y0, y0') and (y1, y1') at the middle of the step."""
+    return 0.5 * (y0 + y1) + 0.125 * step * (f0 - f1)
+
+
+_at = flat_index  # short, in the block functions below
+
+
+@inlined
+def start(tw, o, lo, m, block, h0, v0, gamma0):
+    """The block's trajectories lo .. lo + m at their entry states (END), alive, no Mach interval
+    kept yet (the first sample looks it up)."""
+    for j in range(m):
+        tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = h0[lo + j], v0[lo + j]
+        tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = gamma0[lo + j], 1.0
+        tw[_at(o, MACH_LO, j, block)], tw[_at(o, MACH_HI, j, block)] = np.inf, np.inf
+
+
+@inlined
+def _keep_interval(tw, o, j, block, i, vehicle, tables, nodes):
+    """Mach interval i of the block's member j (vehicle `vehicle` of the tables) into its rows."""
+    tw[_at(o, MACH_LO, j, block)] = nodes[i]
+    tw[_at(o, MACH_HI, j, block)] = nodes[i + 1] if i < nodes.size - 2 else np.inf
+    for c in range(N_COEFFICIENTS):
+        tw[_at(o, VALUES + c, j, block)], tw[_at(o, SLOPES + c, j, block)] = tables[vehicle, c, i, 0], tables[vehicle, c, i, 1]
+
+
+@inlined
+def sample(tw, o, lo, m, block, at, with_rates, again, drag, density, tables, nodes, cells, air, constants):
+    """The conditions of the block's sample `at` (MID or END, a literal: constant rows) at its
+    state, and with_rates (END) the rates there; the coefficients from the kept Mach interval
+    while Mach stays in it (the same value to the bit: the interval lookup is exact), the few
+    that leave it looked up one at a time, their interval kept where with_rates."""
+    n0, n_last = nodes[0], nodes[nodes.size - 1]
+    for j in range(m):
+        h, v = tw[_at(o, at + S_H, j, block)], tw[_at(o, at + S_V, j, block)]
+        rho, sound = air_at(h, lo + j, density, air, constants)
+        mach = v / sound
+        x = min(max(mach, n0), n_last)  # as aero.mach_interval has it
+        dx = x - tw[_at(o, MACH_LO, j, block)]
+        tw[_at(o, at + S_RHO, j, block)], tw[_at(o, at + S_Q, j, block)] = rho, 0.5 * rho * v * v
+        tw[_at(o, at + S_MACH, j, block)] = mach
+        for c in range(N_COEFFICIENTS):
+            tw[_at(o, at + S_COEFFICIENTS + c, j, block)] = tw[_at(o, VALUES + c, j, block)] + tw[_at(o, SLOPES + c, j, block)] * dx
+        tw[_at(o, AGAIN, j, block)] = 0.0 if (dx >= 0.0) & (x < tw[_at(o, MACH_HI, j, block)]) else 1.0
+    for t in range(redo(tw, o, m, AGAIN, block, again)):
+        j = again[t]
+        rho, q, mach, ca, cna, cma, cmq, clp, cl0, i = conditions(tw[_at(o, at + S_H, j, block)], tw[_at(o, at + S_V, j, block)],
+                                                                  lo + j, density, tables, nodes, cells, air, constants)  # fmt: skip
+        tw[_at(o, at + S_RHO, j, block)], tw[_at(o, at + S_Q, j, block)], tw[_at(o, at + S_MACH, j, block)] = rho, q, mach
+        for c, value in enumerate((ca, cna, cma, cmq, clp, cl0)):
+            tw[_at(o, at + S_COEFFICIENTS + c, j, block)] = value
+        if with_rates:
+            _keep_interval(tw, o, j, block, i, lo + j, tables, nodes)
+    if with_rates:
+        for j in range(m):  # apart: loops of fewer rows vectorise
+            a, b, c = rates_at(tw[_at(o, at + S_H, j, block)], tw[_at(o, at + S_V, j, block)], tw[_at(o, at + S_GAMMA, j, block)],
+                               tw[_at(o, at + S_Q, j, block)], tw[_at(o, at + S_COEFFICIENTS, j, block)], drag[lo + j],
+                               constants)  # fmt: skip
+            tw[_at(o, H_DOT, j, block)], tw[_at(o, V_DOT, j, block)], tw[_at(o, GAMMA_DOT, j, block)] = a, b, c
+
+
+@inlined
+def step(tw, o, lo, m, block, again, drag, density, tables, nodes, cells, air, constants):
+    """One RK4 step of the block's trajectories from END: the new END (state, conditions,
+    rates) and the MID sample between (Hermite), ALIVE 0.0 for those that ended."""
+    for j in range(m):
+        h, v, gamma = tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)], tw[_at(o, END + S_GAMMA, j, block)]
+        a1, b1, c1 = tw[_at(o, H_DOT, j, block)], tw[_at(o, V_DOT, j, block)], tw[_at(o, GAMMA_DOT, j, block)]
+        tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_GAMMA, j, block)] = h, v, gamma
+        tw[_at(o, OLD_H_DOT, j, block)], tw[_at(o, OLD_V_DOT, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)] = a1, b1, c1
+        interval = (tw[_at(o, MACH_LO, j, block)], tw[_at(o, MACH_HI, j, block)], tw[_at(o, VALUES, j, block)],
+                    tw[_at(o, SLOPES, j, block)])  # fmt: skip
+        new_h, new_v, new_gamma, alive, inside = advance(h, v, gamma, tw[_at(o, ALIVE, j, block)], a1, b1, c1, interval,
+                                                         drag[lo + j], lo + j, density, tables, nodes, cells, air, constants)  # fmt: skip
+        if inside > 0.0:
+            tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
+            tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
+        tw[_at(o, AGAIN, j, block)] = 1.0 - inside
+    for t in range(redo(tw, o, m, AGAIN, block, again)):  # steps whose stages left the Mach interval
+        j = again[t]
+        new_h, new_v, new_gamma, alive, _ = advance(
+            tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)],
+            tw[_at(o, OLD_H_DOT, j, block)], tw[_at(o, OLD_V_DOT, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)], None,
+            drag[lo + j], lo + j, density, tables, nodes, cells, air, constants,
+        )  # fmt: skip
+        tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
+        tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
+    sample(tw, o, lo, m, block, END, True, again, drag, density, tables, nodes, cells, air, constants)
+    dt = 2.0 * constants[C_SAMPLE_STEP]
+    for j in range(m):
+        tw[_at(o, MID + S_H, j, block)] = hermite_middle(tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_H_DOT, j, block)],
+                                                         tw[_at(o, END + S_H, j, block)], tw[_at(o, H_DOT, j, block)], dt)
+        tw[_at(o, MID + S_V, j, block)] = hermite_middle(tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_V_DOT, j, block)],
+                                                         tw[_at(o, END + S_V, j, block)], tw[_at(o, V_DOT, j, block)], dt)
+        tw[_at(o, MID + S_GAMMA, j, block)] = hermite_middle(tw[_at(o, OLD_GAMMA, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)],
+                                                             tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, GAMMA_DOT, j, block)], dt)
+    sample(tw, o, lo, m, block, MID, False, again, drag, density, tables, nodes, cells, air, constants)
