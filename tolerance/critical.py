@@ -20,7 +20,7 @@ import pandas as pd
 from tolerance.models.batch import Batch, atmosphere_of, flight_conditions, make_batch
 from tolerance.physics import criteria
 from tolerance.physics.classify import is_held
-from tolerance.physics.roll import turn_about_x
+from tolerance.physics.offset_frame import turn_about_x
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 from tolerance.units import RAD_PER_DEG

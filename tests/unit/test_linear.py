@@ -12,7 +12,7 @@ from tolerance.models.batch import flight_conditions, make_batch, roll_vehicles
 from tolerance.physics import linear as kernel
 from tolerance.physics import sixdof as six
 from tolerance.physics import trim
-from tolerance.physics.roll import turn_about_x
+from tolerance.physics.offset_frame import turn_about_x
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.reproduction import CHECK_CASES
 from tolerance.specs.loading import SpecError

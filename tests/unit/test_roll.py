@@ -13,7 +13,9 @@ from tolerance.models import analytical
 from tolerance.models import batch as batch_module
 from tolerance.models.batch import flight_conditions, make_batch, point_masses_of, roll_vehicles
 from tolerance.physics import trim
-from tolerance.physics.roll import integrate_roll, integrate_roll_fused, rotate_to_offset_frame
+from tolerance.physics.offset_frame import rotate_to_offset_frame
+from tolerance.physics.roll import integrate_roll
+from tolerance.physics.roll_fused import integrate_roll_fused
 
 
 @pytest.fixture(scope="module")

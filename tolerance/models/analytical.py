@@ -12,7 +12,9 @@ from tolerance.models.batch import Batch, flight_conditions, mostly_distinct, po
 from tolerance.models.represented import DECLARED
 from tolerance.models.outcome import outcome_table
 from tolerance.physics.observe import RollResult
-from tolerance.physics.roll import RollVehicles, integrate_roll, integrate_roll_fused
+from tolerance.physics.offset_frame import RollVehicles
+from tolerance.physics.roll import integrate_roll
+from tolerance.physics.roll_fused import integrate_roll_fused
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.physics.trim import (
     critical_roll_rate,

@@ -16,7 +16,7 @@ import numpy as np
 from tolerance.physics.aero import AeroTables
 from tolerance.physics.inertia import MAX_SMALL_TILT_RAD, offset_frame_inertia, tilt_angle, tilt_products
 from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphere
-from tolerance.physics.roll import RollVehicles, rotate_to_offset_frame
+from tolerance.physics.offset_frame import RollVehicles, rotate_to_offset_frame
 from tolerance.models.fields import TRAJECTORY_FIELDS, check_per_vehicle, per_vehicle_fields  # noqa: F401 - also read from here
 from tolerance.physics.trajectory import Earth, FlightConditions, PointMasses, integrate, point_masses
 from tolerance.specs.loading import SpecError

@@ -15,7 +15,7 @@ from tolerance.models.batch import Batch, flight_conditions, mostly_distinct, po
 from tolerance.models.represented import DECLARED
 from tolerance.models.outcome import outcome_table
 from tolerance.physics import linear, linear_fused
-from tolerance.physics.roll import RollVehicles
+from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.specs.loading import SpecError
 from tolerance.units import RAD_PER_DEG

@@ -31,7 +31,7 @@ from tolerance.physics.aero import AeroTables
 from tolerance.physics.atmosphere import AtmosphereTable, tabulate_distinct
 from tolerance.physics.inertia import inertia_tensor
 from tolerance.physics.observe import RollResult
-from tolerance.physics.roll import turn_about_x
+from tolerance.physics.offset_frame import turn_about_x
 from tolerance.physics.trajectory import TABLE_MARGIN_FT, FlightConditions
 from tolerance.specs.vehicle import VehicleConfig
 from tolerance.units import RAD_PER_DEG

@@ -32,7 +32,7 @@ from numba import njit
 
 from tolerance.physics.block_kernels import block_kernel, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
-from tolerance.physics.roll import RollVehicles, turn_about_x
+from tolerance.physics.offset_frame import RollVehicles, turn_about_x
 from tolerance.physics.trajectory import FlightConditions
 
 BLOCK = 64  # vehicles a block: its workspace stays in the L1 cache (measured best of 32-256)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tolerance.physics import observe
+from tolerance.physics import observe, point_mass
 from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
 from tolerance.physics.linear import (
     BLOCK,
@@ -45,8 +45,7 @@ from tolerance.physics.linear import (
     vehicle_constants,
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
-from tolerance.physics.roll import RollVehicles
-from tolerance.physics import point_mass
+from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.point_mass import ALIVE, END, MID, S_COEFFICIENTS, S_Q, S_V, flat_index
 from tolerance.physics.trajectory import PointMasses
 

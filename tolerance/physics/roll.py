@@ -8,37 +8,52 @@ inside, so that the inner loops run across the block in SIMD and blocks spread o
 - `integrate_roll` on stored flight conditions (rows of FlightConditions): vehicles ordered by
   max-q step and trajectory, each reading its own row; a block that shares one trajectory and
   its mass properties computes p_cr, mu and the damping once per sample (`same`).
-- `integrate_roll_fused` integrates each vehicle's own point-mass trajectory in its block,
-  alongside p (point_mass.step), so that a batch of distinct trajectories stores none of
-  them. Its max q is not known in advance: the figures "through max q" are copied aside at
-  each new highest q.
+- `roll_fused.integrate_roll_fused` integrates each vehicle's own point-mass trajectory in its
+  block, alongside p (point_mass.step), so that a batch of distinct trajectories stores none of
+  them, with the functions of this module.
 
 Both make the same steps with the same functions, so a vehicle's figures do not depend on the
 kernel, to the bit. Besides p they keep, per vehicle, the figures the classifier needs, so that
 a large batch never stores histories.
 
-numba vectorises a loop over vehicles only when the compiler can tell its arrays apart, which
-these kernels (and trajectory._kernel) arrange by rules that each cost a factor of 2 to 5 when
-broken: a block's state is a flat argument indexed by `flat_index` (unsigned, so no test for
-negative indices; constant distances between rows), or a small array of fixed shape made in
-the block (observations); the kernels' arguments are marked as aliasing none
-(tolerance.physics.block_kernels); a loop stores `if c: a[i] = x`, never
-`a[i] = x if c else a[i]`, counts nothing into an int, and touches few rows (hence the loops
-apart and the slot number passed as a literal).
+The loops over vehicles vectorise by the rules of docs/batched-kernels.md ("What numba needs
+to vectorise these loops"): a block's state is a flat argument indexed by `flat_index`, loops
+store `if c: a[i] = x`, count nothing into an int and touch few rows (hence the loops apart and
+the slot numbers passed as literals).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from tolerance.physics import observe
+from tolerance.physics import point_mass
 from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
-from tolerance.physics import point_mass
-from tolerance.physics.point_mass import C_SAMPLE_STEP, END, MID, S_COEFFICIENTS, S_Q, S_RHO, S_V, flat_index
-from tolerance.physics.trajectory import FlightConditions, PointMasses
+from tolerance.physics.offset_frame import (
+    AREA,
+    CM0,
+    CN0,
+    INERTIA,
+    LENGTH,
+    MASS,
+    N_VEHICLE,
+    OFFSET,
+    P0,
+    Q_IM,
+    Q_RE,
+    ROLL_DJ,
+    ROLL_INERTIA,
+    ROLL_XY,
+    ROLL_XZ,
+    ROLL_YZ,
+    TILT_Y,
+    TILT_Z,
+    TILTED,
+    WEIGHT,
+    RollVehicles,
+)
+from tolerance.physics.point_mass import flat_index
+from tolerance.physics.trajectory import FlightConditions
 from tolerance.physics.trim import (
     critical_roll_rate,
     damping_ratio,
@@ -55,14 +70,9 @@ from tolerance.physics.trim import (
 
 BLOCK = 256
 # Rows of a block's work array (n_rows, BLOCK). Per-vehicle constants first (the rows of
-# RollVehicles.per_vehicle, then the factors of Eqs. 11-22 that depend on the vehicle alone),
+# RollVehicles.per_vehicle, offset_frame.MASS .. TILTED, then the factors of Eqs. 11-22 that depend on the vehicle alone),
 # then p, then the roll equation's terms at three samples (a step's start, middle and end);
-# the fused kernel adds its trajectories' state.
-MASS, AREA, LENGTH, INERTIA, ROLL_INERTIA, WEIGHT, OFFSET, CM0, CN0, P0 = range(10)
-# then the factors of a tilt and unequal inertias (Eqs. I6-I7): I_xy, I_xz, I_yz, (I_y - I_z) / 2
-# over I - I_x, and I_xy, I_xz, I_y - I_z, I_yz over I_x; TILTED 1.0 where any is not 0.
-TILT_Y, TILT_Z, Q_RE, Q_IM, ROLL_XY, ROLL_XZ, ROLL_DJ, ROLL_YZ, TILTED = range(10, 19)
-N_VEHICLE = 19
+# the fused kernel (roll_fused) adds its trajectories' state.
 # p_cr per sqrt(-C_m_alpha q) (Eq. 18); mu per C_N_alpha and per C_mq at rho = -C_m_alpha
 # (Eq. 17); roll damping per C_lp q / V; roll acceleration per C_N_alpha q alpha_T dY (Eq. 21);
 # g_N per C_N_alpha q |delta_T| (Eq. 22); roll acceleration per C_l0 q (Eq. 21's roll torque);
@@ -82,62 +92,6 @@ N_STORED = TERMS + 3 * N_TERMS
 PM = N_STORED
 LAST, Q_TOP, K_TOP, K_MAX, ASIDE = range(PM + point_mass.N_ROWS, PM + point_mass.N_ROWS + 5)
 N_FUSED = ASIDE + 1
-
-
-@dataclass(frozen=True)
-class RollVehicles:
-    """n vehicles in the frame of their c.g. offset (offset along +Y).
-
-    traj : (n,) int, row of the FlightConditions each flies; the rest (n,) float:
-    mass_slug, area_ft2, length_ft (d), inertia_slug_ft2 (I, the mean transverse inertia
-    (I_y + I_z) / 2), roll_inertia_slug_ft2 (I_x), weight_lb, offset_ft (|c.g. offset| >= 0),
-    cm0, cn0 (offset frame), p0_rad_s; and in the offset frame (tolerance.physics.inertia.
-    offset_frame_inertia), 0 for the paper's vehicle: half_difference_slug_ft2 ((I_y - I_z) / 2),
-    product_yz_slug_ft2, product_xy_slug_ft2, product_xz_slug_ft2 (I_yz = sum(m y z) etc.)."""
-
-    traj: np.ndarray
-    mass_slug: np.ndarray
-    area_ft2: np.ndarray
-    length_ft: np.ndarray
-    inertia_slug_ft2: np.ndarray
-    roll_inertia_slug_ft2: np.ndarray
-    weight_lb: np.ndarray
-    offset_ft: np.ndarray
-    cm0: np.ndarray
-    cn0: np.ndarray
-    p0_rad_s: np.ndarray
-    half_difference_slug_ft2: np.ndarray | float = 0.0
-    product_yz_slug_ft2: np.ndarray | float = 0.0
-    product_xy_slug_ft2: np.ndarray | float = 0.0
-    product_xz_slug_ft2: np.ndarray | float = 0.0
-
-    def per_vehicle(self) -> np.ndarray:
-        """(N_VEHICLE, n): the rows MASS .. TILTED of the kernels."""
-        fields = ("mass_slug", "area_ft2", "length_ft", "inertia_slug_ft2", "roll_inertia_slug_ft2", "weight_lb",
-                  "offset_ft", "cm0", "cn0", "p0_rad_s")  # fmt: skip
-        n = self.traj.size
-        rows = [np.broadcast_to(np.asarray(getattr(self, f), dtype=float), (n,)) for f in fields]
-        lateral, roll = rows[INERTIA] - rows[ROLL_INERTIA], rows[ROLL_INERTIA]
-        pxy, pxz, pyz, half = (np.broadcast_to(np.asarray(a, dtype=float), (n,)) for a in (
-            self.product_xy_slug_ft2, self.product_xz_slug_ft2, self.product_yz_slug_ft2, self.half_difference_slug_ft2))  # fmt: skip
-        tilted = (pxy != 0.0) | (pxz != 0.0) | (pyz != 0.0) | (half != 0.0)
-        rows += [pxy / lateral, pxz / lateral, pyz / lateral, half / lateral, pxy / roll, pxz / roll, 2.0 * half / roll,
-                 pyz / roll, tilted.astype(float)]  # fmt: skip
-        return np.stack(rows)
-
-
-def turn_about_x(y, z, angle):
-    """The (y, z) components of a vector in axes turned by `angle` about X (from +Y toward +Z)."""
-    c, s = np.cos(angle), np.sin(angle)
-    return c * y + s * z, -s * y + c * z
-
-
-def rotate_to_offset_frame(dy, dz, cm0, cn0):
-    """Rotate about X so the c.g. offset lies along +Y (the paper: 'a simple rotation of the
-    axes'). The trim-moment vector (C_m0 about Y, C_n0 about Z) turns with it.
-    Returns (|offset|, C_m0', C_n0'), arrays of the broadcast shape."""
-    dy, dz, cm0, cn0 = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (dy, dz, cm0, cn0)))
-    return (np.hypot(dy, dz), *turn_about_x(cm0, cn0, np.arctan2(dz, dy)))
 
 
 @ir_inlined
@@ -356,92 +310,6 @@ def _stored_kernel(
                 obs[r, members[j]] = ob[r, j]
 
 
-@inlined
-def _take(work, o, m, k, s, at):
-    """The fused kernel's sample 2k + s of its block (its trajectories' rows `at`, MID or END):
-    the roll equation's terms into slot s, the highest q and the last valid sample. Called with
-    literal s and `at`, so that every row is a constant: the compiler then knows that the rows
-    do not overlap, without tests that would be too many to vectorise the loops."""
-    for j in range(m):
-        q, rho, v = work[_ix(o, PM + at + S_Q, j)], work[_ix(o, PM + at + S_RHO, j)], work[_ix(o, PM + at + S_V, j)]
-        c = PM + at + S_COEFFICIENTS
-        terms = _flight_terms_of(work, o, j, q, rho, v, work[_ix(o, c + 1, j)], work[_ix(o, c + 2, j)], work[_ix(o, c + 3, j)],
-                                 work[_ix(o, c + 4, j)], work[_ix(o, c + 5, j)])  # fmt: skip
-        _set_terms(work, o, j, s, terms, q, work[_ix(o, c, j)])
-    for j in range(m):  # apart: loops of fewer rows vectorise
-        qbar, alive = work[_ix(o, TERMS + s * N_TERMS + QBAR, j)], work[_ix(o, PM + point_mass.ALIVE, j)]
-        if (alive > 0.0) & ((s == 0) | (qbar > work[_ix(o, Q_TOP, j)])):
-            work[_ix(o, Q_TOP, j)], work[_ix(o, K_TOP, j)] = qbar, k + 1.0 if s > 0 else 0.0
-        work[_ix(o, LAST, j)] += alive if s > 0 else 0.0
-
-
-@block_kernel
-def _fused_kernel(
-    first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, per_vehicle, lock_floor,
-    fresh, work, obs, max_q_step,
-):  # fmt: skip
-    """Each vehicle's point-mass trajectory (point_mass.step, the arguments up to n_samples as
-    PointMasses.arguments) and RK4 of its p, vehicle i in block i // BLOCK, for the
-    blocks [first, stop), into obs[:, i] and max_q_step[i]; work : (n_blocks * N_FUSED * BLOCK,)
-    the blocks' rows.
-
-    Max q is the first highest q of the valid samples, its step (i + 1) // 2 for sample i
-    (at most the last step), as FlightConditions.max_q_index and integrate_roll have it: the
-    observations are made as if every step were through max q, and copied aside after the
-    step each new highest q belongs to; the load factor's maximum is the whole run's."""
-    dt = 2.0 * constants[C_SAMPLE_STEP]
-    arrays = (drag, density, tables, nodes, cells, air, constants)
-    for b in range(first, stop):
-        o, lo = b * N_FUSED * BLOCK, b * BLOCK
-        ob, aside = np.empty((N_OBS, BLOCK)), np.empty((N_OBS, BLOCK))
-        members, again = np.empty(BLOCK, dtype=np.int64), np.empty(BLOCK, dtype=np.int64)
-        m = min(BLOCK, h0.size - lo)
-        for j in range(m):
-            members[j] = lo + j
-        _start(work, o, ob, m, members, per_vehicle, fresh)
-        pm = o + PM * BLOCK  # the block's trajectories
-        point_mass.start(work, pm, lo, m, BLOCK, h0, v0, gamma0)
-        for j in range(m):
-            work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)], work[_ix(o, K_MAX, j)] = 0.0, 0.0, 0.0
-        tilted = _tilted(work, o, m)
-        for k in range((n_samples - 1) // 2 + 1):
-            for s in range(0 if k == 0 else 1, min(3, n_samples - 2 * k)):  # samples 2k + s
-                # a slot number the compiler sees as a constant: constant rows (see _take)
-                if s == 0:
-                    point_mass.sample(work, pm, lo, m, BLOCK, END, True, again, *arrays)
-                    _take(work, o, m, k, 0, END)
-                elif s == 1:  # the step makes samples 2k + 1 and 2k + 2
-                    point_mass.step(work, pm, lo, m, BLOCK, again, *arrays)
-                    _take(work, o, m, k, 1, MID)
-                else:
-                    _take(work, o, m, k, 2, END)
-            for j in range(m):
-                last, top = work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)]
-                # step k is the max-q step so far: a new highest q at samples 2k - 1 or 2k, or at
-                # 2k + 1 where that is the last valid sample
-                work[_ix(o, ASIDE, j)] = (last >= 2 * k) & ((top == k) | ((top == k + 1) & (last < 2 * k + 2)))
-                if work[_ix(o, ASIDE, j)] > 0.0:
-                    work[_ix(o, K_MAX, j)] = k
-            if tilted:
-                _observe_and_step(work, o, m, k, k, ob, lock_floor, dt, False, True)
-            else:
-                _observe_and_step(work, o, m, k, k, ob, lock_floor, dt, False, False)
-            for r in range(N_OBS):
-                for j in range(m):
-                    if work[_ix(o, ASIDE, j)] > 0.0:
-                        aside[r, j] = ob[r, j]
-            running = 0
-            for j in range(m):  # apart: a count in a loop above keeps it from vectorising
-                running += work[_ix(o, LAST, j)] >= 2 * k + 2
-            if running == 0:
-                break
-            _next_slot(work, o, m)
-        for j in range(m):
-            for r in range(N_OBS):
-                obs[r, lo + j] = ob[r, j] if r == observe.MAX_GN else aside[r, j]
-            max_q_step[lo + j] = work[_ix(o, K_MAX, j)]
-
-
 def _blocks(traj: np.ndarray, max_q_step: np.ndarray, per_vehicle: np.ndarray):
     """Vehicles ordered by their trajectory's max-q step, the trajectory and the mass
     properties (rows MASS .. WEIGHT), cut into blocks of at most BLOCK that share one max-q
@@ -479,13 +347,3 @@ def integrate_roll(
         new_observations(1)[:, 0], np.empty(lo.size * N_STORED * BLOCK), obs, history,
     )  # fmt: skip
     return RollResult.from_observations(obs, dt, max_q_step[traj], history if keep_history else None)
-
-
-def integrate_roll_fused(entries: PointMasses, vehicles: RollVehicles, lock_floor: float) -> RollResult:
-    """integrate_roll for vehicles that each fly their own point-mass trajectory, entry i
-    for vehicle i (vehicles.traj unused), integrated alongside p without being stored."""
-    obs, max_q_step = np.empty((N_OBS, entries.n)), np.zeros(entries.n, dtype=np.int64)
-    n_blocks = -(-entries.n // BLOCK)
-    run_blocks(_fused_kernel, n_blocks, *entries.arguments, entries.n_samples, vehicles.per_vehicle(), lock_floor,
-               new_observations(1)[:, 0], np.empty(n_blocks * N_FUSED * BLOCK), obs, max_q_step)  # fmt: skip
-    return RollResult.from_observations(obs, 2.0 * entries.step_s, max_q_step)

@@ -21,7 +21,7 @@ from tolerance.models.batch import flight_conditions, make_batch
 from tolerance.models import get_model
 from tolerance.physics.classify import CLASSES
 from tolerance.physics.criteria import modified_trim_angle, modified_trim_orientation
-from tolerance.physics.roll import rotate_to_offset_frame
+from tolerance.physics.offset_frame import rotate_to_offset_frame
 from tolerance.report import figures
 from tolerance.report.fidelity import headline, labels, strata_rows, truth_agreement, truth_sections
 from tolerance.report.publish import check_target, png_bytes, publish

@@ -2,7 +2,7 @@
 
 No I/O and no physics here: the numbers come from the run directory and from library calls
 made by tolerance.report.build. Coefficients are in the frame of the c.g. offset (offset
-along +Y, tolerance.physics.roll.rotate_to_offset_frame), as in the paper's figures.
+along +Y, tolerance.physics.offset_frame.rotate_to_offset_frame), as in the paper's figures.
 """
 
 from __future__ import annotations

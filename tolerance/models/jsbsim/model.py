@@ -23,7 +23,7 @@ from tolerance.models.jsbsim.flight import STEP_S, fly, initial_conditions
 from tolerance.models.outcome import outcome_table
 from tolerance.models.recorded import critical_rate, observe_history, result
 from tolerance.physics.observe import RollResult
-from tolerance.physics.roll import turn_about_x
+from tolerance.physics.offset_frame import turn_about_x
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.specs.loading import SpecError
 
