@@ -14,6 +14,7 @@ import sys
 import time
 from collections import defaultdict
 
+import tolerance  # noqa: F401  (first: it sets numba's target, part of the cache's key, before numba starts)
 from numba.core import event
 
 

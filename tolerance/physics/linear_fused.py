@@ -86,11 +86,11 @@ def _make(tw, o, lo, m, i, again, drag, density, tables, nodes, cells, air, cons
     """Sample i of the block's trajectories into the newest slot: the entry, the middle of a
     step (point_mass.step, which makes the step's end too) or its end; the last valid sample."""
     if i == 0:
-        point_mass.sample(tw, o, lo, m, BLOCK, END, True, again, drag, density, tables, nodes, cells, air, constants)
+        point_mass.sample(tw, o, lo, m, np.int64(BLOCK), np.int64(END), np.bool_(True), again, drag, density, tables, nodes, cells, air, constants)
         _fields(tw, o, m, END)
         return
     if i % 2 == 1:
-        point_mass.step(tw, o, lo, m, BLOCK, again, drag, density, tables, nodes, cells, air, constants)
+        point_mass.step(tw, o, lo, m, np.int64(BLOCK), again, drag, density, tables, nodes, cells, air, constants)
         _fields(tw, o, m, MID)
     else:
         _fields(tw, o, m, END)
@@ -217,7 +217,7 @@ def _fused_kernel(
                 ob[r, j] = obs[r, lo + j]
             p0[j] = x[4, j]
             tw[_ix(o, LAST, j)], tw[_ix(o, STIFF, j)], tw[_ix(o, K_MAX, j)] = 0.0, -np.inf, 0.0
-        point_mass.start(tw, o, lo, m, BLOCK, h0, v0, gamma0)
+        point_mass.start(tw, o, lo, m, np.int64(BLOCK), h0, v0, gamma0)
         made = 0  # samples made: slots hold samples made - N_SLOTS .. made - 1
         for i in range(N_SLOTS):
             _shift(tw, o, m)

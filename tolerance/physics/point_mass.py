@@ -20,6 +20,12 @@ step, N_SAMPLED rows each (h, V, gamma, rho, q, Mach, the coefficients: SAMPLED_
 also the state; the rates at END and the state and rates at the step's start (OLD_*); C_A's Mach
 interval kept from the last sample looked up (its nodes, each coefficient's value at the left
 node and slope, COEFFICIENTS order); ALIVE (1.0 / 0.0), AGAIN (1.0: redo one at a time).
+
+The kernels pass the block size, the sample's rows and its flag as np.int64 and np.bool_, not
+as constants: numba types a constant argument as its literal value and compiles a helper once
+for each, where these are compiled once for every kernel, block size and sample; LLVM, which
+inlines them, sees the constants (so the rows are constant distances apart, and the branch on
+the flag folds).
 """
 
 from __future__ import annotations
@@ -250,7 +256,7 @@ def step(tw, o, lo, m, block, again, drag, density, tables, nodes, cells, air, c
         )  # fmt: skip
         tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
         tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
-    sample(tw, o, lo, m, block, END, True, again, drag, density, tables, nodes, cells, air, constants)
+    sample(tw, o, lo, m, block, np.int64(END), np.bool_(True), again, drag, density, tables, nodes, cells, air, constants)
     dt = 2.0 * constants[C_SAMPLE_STEP]
     for j in range(m):
         tw[_at(o, MID + S_H, j, block)] = hermite_middle(tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_H_DOT, j, block)],
@@ -259,4 +265,4 @@ def step(tw, o, lo, m, block, again, drag, density, tables, nodes, cells, air, c
                                                          tw[_at(o, END + S_V, j, block)], tw[_at(o, V_DOT, j, block)], dt)
         tw[_at(o, MID + S_GAMMA, j, block)] = hermite_middle(tw[_at(o, OLD_GAMMA, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)],
                                                              tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, GAMMA_DOT, j, block)], dt)
-    sample(tw, o, lo, m, block, MID, False, again, drag, density, tables, nodes, cells, air, constants)
+    sample(tw, o, lo, m, block, np.int64(MID), np.bool_(False), again, drag, density, tables, nodes, cells, air, constants)

@@ -85,7 +85,7 @@ def _fused_kernel(
             members[j] = lo + j
         _start(work, o, ob, m, members, per_vehicle, fresh)
         pm = o + PM * BLOCK  # the block's trajectories
-        point_mass.start(work, pm, lo, m, BLOCK, h0, v0, gamma0)
+        point_mass.start(work, pm, lo, m, np.int64(BLOCK), h0, v0, gamma0)
         for j in range(m):
             work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)], work[_ix(o, K_MAX, j)] = 0.0, 0.0, 0.0
         tilted = _tilted(work, o, m)
@@ -93,10 +93,10 @@ def _fused_kernel(
             for s in range(0 if k == 0 else 1, min(3, n_samples - 2 * k)):  # samples 2k + s
                 # a slot number the compiler sees as a constant: constant rows (see _take)
                 if s == 0:
-                    point_mass.sample(work, pm, lo, m, BLOCK, END, True, again, *arrays)
+                    point_mass.sample(work, pm, lo, m, np.int64(BLOCK), np.int64(END), np.bool_(True), again, *arrays)
                     _take(work, o, m, k, 0, END)
                 elif s == 1:  # the step makes samples 2k + 1 and 2k + 2
-                    point_mass.step(work, pm, lo, m, BLOCK, again, *arrays)
+                    point_mass.step(work, pm, lo, m, np.int64(BLOCK), again, *arrays)
                     _take(work, o, m, k, 1, MID)
                 else:
                     _take(work, o, m, k, 2, END)

@@ -228,14 +228,14 @@ def _kernel(first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, ai
         o, lo = b * N_WORK * BLOCK, b * BLOCK
         again = np.empty(BLOCK, dtype=np.int64)
         m = min(BLOCK, h0.size - lo)
-        point_mass.start(work, o, lo, m, BLOCK, h0, v0, gamma0)
-        point_mass.sample(work, o, lo, m, BLOCK, END, True, again, *arrays)
+        point_mass.start(work, o, lo, m, np.int64(BLOCK), h0, v0, gamma0)
+        point_mass.sample(work, o, lo, m, np.int64(BLOCK), np.int64(END), np.bool_(True), again, *arrays)
         for j in range(m):
             work[_ix(o, LAST, j)] = 0.0
         running = m  # trajectories still above the end altitude
         for k in range(n_samples):
             if k % 2 == 1 and running > 0:
-                point_mass.step(work, o, lo, m, BLOCK, again, *arrays)
+                point_mass.step(work, o, lo, m, np.int64(BLOCK), again, *arrays)
             if k > 0 and running > 0:
                 running = 0
                 for j in range(m):  # apart: these in the loop above keep it from vectorising
@@ -244,9 +244,9 @@ def _kernel(first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, ai
             if store:
                 # a step's middle, or its end; when none runs, every state is the last END
                 if k % 2 == 1 and running > 0:
-                    _store(work, o, lo, m, k, MID, out)
+                    _store(work, o, lo, m, k, np.int64(MID), out)
                 else:
-                    _store(work, o, lo, m, k, END, out)
+                    _store(work, o, lo, m, k, np.int64(END), out)
             elif running == 0:
                 break
         for j in range(m):
