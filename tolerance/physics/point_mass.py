@@ -40,9 +40,10 @@ COEFFICIENTS = TABLES  # the coefficient histories, in the order of the kernels'
 N_COEFFICIENTS = len(COEFFICIENTS)
 # PointMasses.constants: Mach cells per unit Mach, the air table's first point in table steps
 # from 0 ft (a whole number), its points per ft, earth radius ft (0: flat), surface gravity
-# ft/s^2, the sample step s (half the RK4 step), end altitude ft.
-C_PER_CELL, C_AIR_FIRST, C_AIR_PER_FT, C_RADIUS, C_GRAVITY, C_SAMPLE_STEP, C_END = range(7)
-N_CONSTANTS = C_END + 1
+# ft/s^2, the sample step s (half the RK4 step), end altitude ft, the highest speed a step may
+# reach, ft/s (beyond it the step is unstable: trajectory.SPEED_MARGIN).
+C_PER_CELL, C_AIR_FIRST, C_AIR_PER_FT, C_RADIUS, C_GRAVITY, C_SAMPLE_STEP, C_END, C_MAX_SPEED = range(8)
+N_CONSTANTS = C_MAX_SPEED + 1
 # Rows of a sample, from its first row: the state, then its conditions (trajectory.FlightConditions).
 S_H, S_V, S_GAMMA, S_RHO, S_Q, S_MACH = range(6)
 S_COEFFICIENTS = S_MACH + 1
@@ -160,10 +161,13 @@ def advance(h, v, gamma, alive, a1, b1, c1, interval, drag, j, density, tables, 
         a3, b3, c3, in3 = _rates_near(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
         a4, b4, c4, in4 = _rates_near(h + step * a3, v + step * b3, gamma + step * c3, *shared)
         inside = in2 & in3 & in4
-    new_h = h + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    new_h, new_v = h + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4), v + step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
     ok = 1.0 if inside else 0.0
-    if (alive > 0.0) & (new_h > end):
-        return new_h, v + step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4), gamma + step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), 1.0, ok
+    # a step faster than the energy allows (or not finite) is unstable (a vehicle of almost no
+    # mass): its NaN carries on to the outcome rather than ending the trajectory where it began
+    unstable = not (abs(new_v) <= constants[C_MAX_SPEED])
+    if (alive > 0.0) & (unstable | (new_h > end)):
+        return (np.nan if unstable else new_h), new_v, gamma + step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), 1.0, ok
     return h, v, gamma, 0.0, ok
 
 

@@ -94,6 +94,7 @@ N_WORK = LAST + 1
 TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far below the ground and above the entry
 TABLE_STEP_FT = 10.0  # tolerance.physics.atmosphere.tabulate_atmosphere's step
 BLOCK = 64  # trajectories per block of the stored kernel
+SPEED_MARGIN = 1.01  # a step to more than this times the speed bound is unstable (point_mass.advance)
 
 
 @ir_inlined
@@ -137,11 +138,18 @@ class PointMasses:
         return (*per, *self.shared, self.constants)
 
 
+def _speed_bound(h0: np.ndarray, v0: np.ndarray, earth: Earth) -> float:
+    """The highest speed these entries can reach: drag takes energy, gravity gives at most
+    g0 h0 a unit mass (inverse-square gravity above the ground gives less)."""
+    return float(np.sqrt(np.max(v0 * v0 + 2.0 * earth.gravity_ft_s2 * h0)))
+
+
 def _altitude_span(h0: np.ndarray, v0: np.ndarray, earth: Earth, step_s: float, max_time_s: float, end_ft: float):
-    """Altitudes the RK4 stages of these entries can reach: a step falls at most the bound on
-    the speed times the step below the end altitude; a ballistic entry never climbs, but on the
-    spherical earth one faster than circular speed can, at most at that speed for max_time_s."""
-    speed = float(np.sqrt(np.max(v0 * v0 + 2.0 * earth.gravity_ft_s2 * h0)))  # energy bound
+    """Altitudes the RK4 stages of these entries can reach (step_s the RK4 step): a step falls at
+    most the bound on the speed times the step below the end altitude; a ballistic entry never
+    climbs, but on the spherical earth one faster than circular speed can, at most at that speed
+    for max_time_s."""
+    speed = _speed_bound(h0, v0, earth)
     # the table's points stay on the 10-ft grid from -TABLE_MARGIN_FT: how it samples the atmosphere
     low = -TABLE_MARGIN_FT - TABLE_STEP_FT * np.ceil(speed * step_s / TABLE_STEP_FT)
     high = float(h0.max()) + TABLE_MARGIN_FT + speed * step_s
@@ -178,7 +186,7 @@ def point_masses(
     formula = any(np.ptp(p) > 0 for p in params)
     tabulated = replace(atmosphere, **{f.name: p[0] for f, p in zip(fields(atmosphere), params)}) if not formula else atmosphere
     table = tabulate_atmosphere(StandardAtmosphere() if formula else tabulated, 1,
-                                *_altitude_span(h0, v0, earth, step_s, max_time_s, end_altitude_ft))  # fmt: skip
+                                *_altitude_span(h0, v0, earth, 2.0 * step_s, max_time_s, end_altitude_ft))  # fmt: skip
     air = np.zeros((table.sound_speed.shape[1], 4))
     air[:, 0], air[:, 2] = np.exp(table.log_density[0]), table.sound_speed[0]
     air[:-1, 1], air[:-1, 3] = np.diff(table.log_density[0]), np.diff(table.sound_speed[0])
@@ -191,6 +199,7 @@ def point_masses(
     constants[point_mass.C_AIR_FIRST] = float(round(table.h0_ft / table.step_ft))
     constants[point_mass.C_RADIUS], constants[point_mass.C_GRAVITY] = float(earth.radius_ft or 0.0), float(earth.gravity_ft_s2)
     constants[point_mass.C_SAMPLE_STEP], constants[point_mass.C_END] = float(step_s), float(end_altitude_ft)
+    constants[point_mass.C_MAX_SPEED] = SPEED_MARGIN * _speed_bound(h0, v0, earth)
     return PointMasses(h0, v0, gamma0, area / mass, density, _interval_tables(grid, aero), (grid.nodes, grid.cells, air), tuple(constants),
                        float(step_s), int(np.floor(max_time_s / step_s + 1e-9)) + 1)  # fmt: skip
 
