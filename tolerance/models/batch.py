@@ -16,7 +16,7 @@ import numpy as np
 from tolerance.physics.aero import AeroTables
 from tolerance.physics.inertia import MAX_SMALL_TILT_RAD, offset_frame_inertia, tilt_angle, tilt_products
 from tolerance.physics.atmosphere import ExponentialAtmosphere, StandardAtmosphere
-from tolerance.physics.roll import RollVehicles, rotate_to_offset_frame
+from tolerance.physics.offset_frame import RollVehicles, rotate_to_offset_frame
 from tolerance.specs.fields import check_per_vehicle, moves_trajectory, shares_trajectory
 from tolerance.physics.trajectory import Earth, FlightConditions, PointMasses, integrate, point_masses
 from tolerance.specs.loading import SpecError

@@ -16,7 +16,7 @@ from tolerance.models.declared import DECLARED
 from tolerance.models.outcome import outcome_table
 from tolerance.physics import linear, linear_fused
 from tolerance.physics.linear_constants import AngularState, entry_angular_state
-from tolerance.physics.roll import RollVehicles
+from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.specs.loading import SpecError
 from tolerance.units import RAD_PER_DEG

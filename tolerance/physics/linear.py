@@ -41,7 +41,7 @@ from tolerance.physics.linear_constants import (  # fmt: skip
     vehicle_constants,
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
-from tolerance.physics.roll import RollVehicles
+from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.trajectory import FlightConditions
 
 BLOCK = 64  # vehicles a block: its workspace stays in the L1 cache (measured best of 32-256)

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from tolerance.physics.block_kernels import block_kernel, run_blocks
-from tolerance.physics.roll import RollVehicles, turn_about_x
+from tolerance.physics.offset_frame import RollVehicles, turn_about_x
 from tolerance.physics.trajectory import FlightConditions
 
 # Flight conditions per trajectory sample, the last axis of the kernel's table: the products
