@@ -14,7 +14,7 @@ from tolerance.campaign.runner import run_campaign
 from tolerance.cli import main
 from tolerance.gate import evaluate
 from tolerance.report.style import pct, pct_range
-from tolerance.specs.campaign import load_campaign
+from tolerance.models.campaigns import load_campaign
 
 from .test_report import CAMPAIGN, browser, check_text_sizes, open_page  # noqa: F401 (browser: a fixture)
 

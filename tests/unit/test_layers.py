@@ -27,9 +27,6 @@ LAYERS = [
     ("printing", "parser", "cli"),  # the command line
 ]
 RANK = {name: rank for rank, names in enumerate(LAYERS) for name in names}
-# Files over MAX_LINES being split on other branches (physics kernels); the lead removes this
-# list once they are merged.
-OVER_LIMIT = {"tolerance/physics/roll.py", "tolerance/physics/sixdof.py", "tolerance/physics/trajectory.py"}
 
 
 def module_name(path: Path) -> str:
@@ -127,8 +124,6 @@ def test_no_circle_of_files():
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(PACKAGE.parent)))
 def test_no_file_over_the_limit(path):
     lines = len(path.read_text().splitlines())
-    if str(path.relative_to(PACKAGE.parent)) in OVER_LIMIT:
-        pytest.skip(f"{lines} lines: being split on another branch")
     assert lines <= MAX_LINES, f"{path.relative_to(PACKAGE.parent)} has {lines} lines (at most {MAX_LINES}): split it by what it holds"
 
 

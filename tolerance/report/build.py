@@ -27,12 +27,12 @@ from tolerance.report import figures
 from tolerance.report.fidelity import headline, labels, strata_rows, truth_agreement, truth_sections
 from tolerance.report.publish import check_target, png_bytes, publish
 from tolerance.report.run_data import RunData, is_importance, load_run
-from tolerance.report.style import DIMENSIONLESS, label, pct, pct_range, quantity, smallest_text_pt
+from tolerance.report.rows import LOAD_FACTOR, amount, limit_name, tolerance_rows
+from tolerance.report.style import label, pct, pct_range, quantity, smallest_text_pt
 
 SCATTER_POINTS = 20_000
 PER_CLASS = 2  # representative samples re-flown per roll class
 HISTOGRAM_BINS = 80
-LOAD_FACTOR = "max_load_factor_g"
 
 
 def subsample(n: int, size: int, seed: int) -> np.ndarray:
@@ -121,38 +121,12 @@ def _outcome_row(run: RunData, name: str, suffix: str, roll_class: str | None = 
             "truth": None if truth is None else _estimate(truth, suffix)}  # fmt: skip
 
 
-def amount(column: str, value: float) -> str:
-    """A value of a column with its unit: '10 g'; '1.2' for a ratio."""
-    unit = quantity(column).unit
-    return f"{value:g}" + ("" if unit == DIMENSIONLESS else f" {unit}")
-
-
-def limit_name(column: str, threshold: float) -> str:
-    """'max lateral load factor > 10 g'."""
-    return f"{quantity(column).words} > {amount(column, threshold)}"
-
-
 def summary_rows(run: RunData) -> tuple[list[dict], list[dict]]:
     """(bad outcomes: lock-in and each limit; each roll class): counts and bounds of the screen
     (`screen`, every vehicle) and of the truth (`truth`: in its runs, at its fidelity; or None)."""
     bad = [_outcome_row(run, "persistent lock-in (gated)", "")]
     bad += [_outcome_row(run, limit_name(k, v), f"_{k}") for k, v in run.campaign.limits.items()]
     return bad, [_outcome_row(run, label(c), f"_class_{c}", c) for c in CLASSES]
-
-
-def _distribution(spec: dict) -> str:
-    """'normal (mean 0, std 0.00015)', 'polar (radius rayleigh (scale 0.0015))' from a dump."""
-    params = ", ".join(f"{k} {_distribution(v) if isinstance(v, dict) else f'{v:g}'}" for k, v in spec.items() if k != "dist")
-    return f"{spec['dist']} ({params})"
-
-
-def tolerance_rows(run: RunData) -> list[dict]:
-    """Each tolerance: its key, the sampled quantity in words with its unit, its distribution."""
-    rows = []
-    for key, dist in run.campaign.tolerances.items():
-        q = quantity(run.campaign.column_of(key), run.vehicle)
-        rows.append({"key": key, "name": q.html, "unit": q.unit, "dist": _distribution(dist.model_dump(exclude_defaults=True))})
-    return rows
 
 
 def _slug(name: str) -> str:

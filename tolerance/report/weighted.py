@@ -31,7 +31,7 @@ from tolerance.campaign.weighted import estimate, kish
 from tolerance.gate import Verdict, evaluate
 from tolerance.models import get_model
 from tolerance.report import weighted_figures as wf
-from tolerance.report.build import LOAD_FACTOR, amount, limit_name, tolerance_rows
+from tolerance.report.rows import LOAD_FACTOR, amount, limit_name, tolerance_rows
 from tolerance.report.page import ENV
 from tolerance.report.publish import check_target, png_bytes, publish
 from tolerance.report.run_data import sample_columns
