@@ -37,7 +37,8 @@ from tolerance.physics.incidence import tangential_turn
 from tolerance.physics.linear_constants import (  # fmt: skip
     F_AXIAL, F_DAMP, F_LIFT, F_NORMAL, F_PCR, F_Q, F_ROLL_DAMP, F_ROLL_TORQUE, F_STIFF, K_AXIAL, K_DAMP, K_DET, K_DJ,
     K_LIFT, K_LOAD, K_MOMENT, K_PCR, K_PITCH, K_RHO, K_ROLL, K_ROLL_DAMP, K_ROLL_DJ, K_ROLL_TORQUE, K_ROLL_XY, K_ROLL_XZ,
-    K_ROLL_YZ, K_SPIN, K_TILT_Y, K_TILT_Z, K_TILTED, K_YAW, N_CONST, N_FLIGHT, AngularState, entry_rows, flight_table,
+    K_ROLL_YZ, K_SPIN, K_TILT_Y, K_TILT_Z, K_TILTED, K_YAW, N_CONST, N_FLIGHT, N_STATE, X_DELTA_IM, X_DELTA_RE, X_OMEGA_IM,
+    X_OMEGA_RE, X_P, AngularState, entry_rows, flight_table,
     vehicle_constants,
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
@@ -55,7 +56,7 @@ N_COEF = N_EQ + 2
 # largest |p|.
 W_CONST = 0
 W_STATE = W_CONST + N_CONST
-W_OBS = W_STATE + 5
+W_OBS = W_STATE + N_STATE
 W_NOW = W_OBS + N_OBS
 W_MID, W_END = W_NOW + N_COEF, W_NOW + N_COEF + N_FLIGHT
 W_P0 = W_END + N_FLIGHT
@@ -190,16 +191,16 @@ def _advance(x, j, now, f_mid, f_end, c, dt, tilted):
     spin, h2, h6, inertia = c[K_SPIN, j], 0.5 * dt, dt / 6.0, _inertia(c, j, tilted)
     start = (now[0, j], now[1, j], now[2, j], now[3, j], now[4, j], now[5, j], now[6, j], now[7, j])
     mid, end = _coefficients(f_mid, c, j), _coefficients(f_end, c, j)
-    y0, y1, y2, y3, y4 = x[0, j], x[1, j], x[2, j], x[3, j], x[4, j]
+    y0, y1, y2, y3, y4 = x[X_DELTA_RE, j], x[X_DELTA_IM, j], x[X_OMEGA_RE, j], x[X_OMEGA_IM, j], x[X_P, j]
     a0, a1, a2, a3, a4 = _rates(y0, y1, y2, y3, y4, start, spin, inertia, tilted)
     b0, b1, b2, b3, b4 = _rates(y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2, y3 + h2 * a3, y4 + h2 * a4, mid, spin, inertia, tilted)
     e0, e1, e2, e3, e4 = _rates(y0 + h2 * b0, y1 + h2 * b1, y2 + h2 * b2, y3 + h2 * b3, y4 + h2 * b4, mid, spin, inertia, tilted)
     f0, f1, f2, f3, f4 = _rates(y0 + dt * e0, y1 + dt * e1, y2 + dt * e2, y3 + dt * e3, y4 + dt * e4, end, spin, inertia, tilted)
-    x[0, j] = y0 + h6 * (a0 + 2.0 * (b0 + e0) + f0)
-    x[1, j] = y1 + h6 * (a1 + 2.0 * (b1 + e1) + f1)
-    x[2, j] = y2 + h6 * (a2 + 2.0 * (b2 + e2) + f2)
-    x[3, j] = y3 + h6 * (a3 + 2.0 * (b3 + e3) + f3)
-    x[4, j] = y4 + h6 * (a4 + 2.0 * (b4 + e4) + f4)
+    x[X_DELTA_RE, j] = y0 + h6 * (a0 + 2.0 * (b0 + e0) + f0)
+    x[X_DELTA_IM, j] = y1 + h6 * (a1 + 2.0 * (b1 + e1) + f1)
+    x[X_OMEGA_RE, j] = y2 + h6 * (a2 + 2.0 * (b2 + e2) + f2)
+    x[X_OMEGA_IM, j] = y3 + h6 * (a3 + 2.0 * (b3 + e3) + f3)
+    x[X_P, j] = y4 + h6 * (a4 + 2.0 * (b4 + e4) + f4)
     _store(now, j, end, _observed(f_end, c, j))
 
 
@@ -230,7 +231,7 @@ def block_tilted(c, m):
 def _load(x, j, e, running):
     """g_N from the actual incidence (Eq. 22) of vehicle j; 0 once its run has ended (running
     False), so that nothing after the end counts."""
-    return e[E_LOAD, j] * np.sqrt(x[0, j] * x[0, j] + x[1, j] * x[1, j]) if running else 0.0
+    return e[E_LOAD, j] * np.sqrt(x[X_DELTA_RE, j] * x[X_DELTA_RE, j] + x[X_DELTA_IM, j] * x[X_DELTA_IM, j]) if running else 0.0
 
 
 @inlined
@@ -238,8 +239,8 @@ def _observe(ob, j, k, max_q_step, x, now, p0, last, top, lock_floor):
     """Fold step k of vehicle j into its observations, and its |p| into top[j] (the largest
     roll rate of its run, for the stability check)."""
     running = k <= last[j]
-    observe_step(ob, j, k, max_q_step, x[4, j], p0[j], now[E_PCR, j], _load(x, j, now, running), lock_floor)
-    top[j] = max(top[j], abs(x[4, j])) if running else top[j]
+    observe_step(ob, j, k, max_q_step, x[X_P, j], p0[j], now[E_PCR, j], _load(x, j, now, running), lock_floor)
+    top[j] = max(top[j], abs(x[X_P, j])) if running else top[j]
 
 
 @block_kernel(fastmath={"contract"})
@@ -260,7 +261,7 @@ def _linear_kernel(
         vs = order[b * BLOCK : min((b + 1) * BLOCK, order.size)]
         m = vs.size
         work = np.zeros((N_WORK, BLOCK))
-        c, x, ob = work[W_CONST : W_CONST + N_CONST], work[W_STATE : W_STATE + 5], work[W_OBS : W_OBS + N_OBS]
+        c, x, ob = work[W_CONST : W_CONST + N_CONST], work[W_STATE : W_STATE + N_STATE], work[W_OBS : W_OBS + N_OBS]
         now, f_mid, f_end = work[W_NOW : W_NOW + N_COEF], work[W_MID : W_MID + N_FLIGHT], work[W_END : W_END + N_FLIGHT]
         p0, last, mqs, top = work[W_P0], work[W_LAST], work[W_MAX_Q], work[W_TOP]
         tr = np.empty(m, dtype=np.int64)
@@ -269,11 +270,11 @@ def _linear_kernel(
             # by loops: a slice assignment compiles numba's shape-mismatch message (1.8 s cold)
             for r in range(N_CONST):
                 c[r, j] = const[r, vs[j]]
-            for r in range(5):
+            for r in range(N_STATE):
                 x[r, j] = state[r, vs[j]]
             for r in range(N_OBS):
                 ob[r, j] = obs[r, vs[j]]
-            p0[j] = x[4, j]
+            p0[j] = x[X_P, j]
         same, tilted = np.all(tr == tr[0]), block_tilted(c, m)
         lo_q, hi_q, n_steps = int(mqs[:m].min()), int(mqs[:m].max()), int(last[:m].max())
         _gather(table, tr, 0.0, sample_dt, m, f_end)
@@ -293,7 +294,7 @@ def _linear_kernel(
             if keep:
                 for j in range(m):
                     row = history[vs[j], k]
-                    row[H_P], row[H_BETA], row[H_ALPHA] = x[4, j], x[0, j], x[1, j]
+                    row[H_P], row[H_BETA], row[H_ALPHA] = x[X_P, j], x[X_DELTA_RE, j], x[X_DELTA_IM, j]
                     row[H_PCR], row[H_LOAD] = now[E_PCR, j], _load(x, j, now, k <= last[j])
             if k == n_steps:
                 break

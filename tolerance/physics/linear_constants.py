@@ -91,8 +91,14 @@ def _inertia_constants(vehicles: RollVehicles) -> dict[int, np.ndarray]:
             K_TILTED: tilted.astype(float)}  # fmt: skip
 
 
+# Rows of the kernels' angular state (N_STATE, n): the incidence delta = beta + i alpha (offset
+# frame), the transverse rate Omega = -r + i q, the roll rate p.
+X_DELTA_RE, X_DELTA_IM, X_OMEGA_RE, X_OMEGA_IM, X_P = range(5)
+N_STATE = 5
+
+
 def entry_rows(start: AngularState, vehicles: RollVehicles) -> np.ndarray:
-    """The kernels' state at entry (5, n): Re delta, Im delta, Re Omega, Im Omega, p."""
+    """The kernels' state at entry (N_STATE, n), rows X_DELTA_RE .. X_P."""
     rows = (start.beta_rad, start.alpha_rad, -np.asarray(start.r_rad_s), start.q_rad_s, vehicles.p0_rad_s)
     return np.stack([np.broadcast_to(np.asarray(a, dtype=float), (vehicles.traj.size,)) for a in rows])
 

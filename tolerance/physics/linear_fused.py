@@ -43,7 +43,7 @@ from tolerance.physics.linear import (
     entry_rows,
     vehicle_constants,
 )
-from tolerance.physics.linear_constants import flight_fields
+from tolerance.physics.linear_constants import N_STATE, X_P, flight_fields
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.point_mass import ALIVE, END, MID, S_COEFFICIENTS, S_Q, S_V, flat_index
@@ -60,7 +60,6 @@ N_SLOTS = 4
 SLOTS = K_MAX + 1
 NEWEST = SLOTS + (N_SLOTS - 1) * N_FLIGHT
 N_TRAJ = SLOTS + N_SLOTS * N_FLIGHT
-N_STATE = 5  # rows of the angular state: Re delta, Im delta, Re Omega, Im Omega, p (linear.entry_rows)
 
 
 
@@ -215,7 +214,7 @@ def _fused_kernel(
                 x[r, j] = state[r, lo + j]
             for r in range(N_OBS):
                 ob[r, j] = obs[r, lo + j]
-            p0[j] = x[4, j]
+            p0[j] = x[X_P, j]
             tw[_ix(o, LAST, j)], tw[_ix(o, STIFF, j)], tw[_ix(o, K_MAX, j)] = 0.0, -np.inf, 0.0
         point_mass.start(tw, o, lo, m, np.int64(BLOCK), h0, v0, gamma0)
         made = 0  # samples made: slots hold samples made - N_SLOTS .. made - 1
