@@ -1,8 +1,8 @@
 """tolerance: how tight must the asymmetry tolerances be so that a spinning re-entry vehicle
 does not lock into roll resonance."""
 
-from tolerance.simd import prefer_full_width_when_numba_loads
+from tolerance.simd import configure_numba_when_it_loads
 
 __version__ = "0.1.0"
 
-prefer_full_width_when_numba_loads()  # numba's vector width: see tolerance.simd
+configure_numba_when_it_loads()  # numba's vector width and cache folder: tolerance.simd, tolerance.numba_cache

@@ -7,7 +7,7 @@ without that preference the fused analytical kernel costs 16 us a vehicle instea
 not change. numba takes its target features from NUMBA_CPU_FEATURES when it makes its code
 generator, at the first function decorated for it (tolerance's modules decorate theirs when
 imported); `tolerance` has `prefer_full_width` called before then (just before numba is
-imported: prefer_full_width_when_numba_loads), which sets it to the host's
+imported: configure_numba_when_it_loads), which sets it to the host's
 features less that preference unless the user has chosen the target (NUMBA_CPU_FEATURES,
 NUMBA_CPU_NAME or NUMBA_ENABLE_AVX). A process that imported numba before tolerance may have
 its code generator already (numba reads its settings when imported) and keeps numba's width:
@@ -23,24 +23,33 @@ import importlib.abc
 import os
 import sys
 
+from tolerance.numba_cache import key_cache_by_source
+
 FULL_WIDTH = "-prefer-256-bit"
 
 
 class _BeforeNumba(importlib.abc.MetaPathFinder):
-    """Calls prefer_full_width just before numba's first import, then leaves sys.meta_path: a
+    """Calls configure_numba just before numba's first import, then leaves sys.meta_path: a
     command that never imports numba (`--help`, `validate`) does not pay for starting LLVM."""
 
     def find_spec(self, name, path=None, target=None):
         if name == "numba":
             sys.meta_path.remove(self)
-            prefer_full_width()
+            configure_numba()
         return None  # the import itself is the other finders'
 
 
-def prefer_full_width_when_numba_loads() -> None:
-    """prefer_full_width now if numba is imported already, else just before it is."""
+def configure_numba() -> None:
+    """numba's settings from tolerance: the vector width (prefer_full_width) and the cache's
+    folder (tolerance.numba_cache)."""
+    prefer_full_width()
+    key_cache_by_source()
+
+
+def configure_numba_when_it_loads() -> None:
+    """configure_numba now if numba is imported already, else just before it is."""
     if "numba" in sys.modules:
-        prefer_full_width()
+        configure_numba()
     elif not any(isinstance(finder, _BeforeNumba) for finder in sys.meta_path):
         sys.meta_path.insert(0, _BeforeNumba())
 

@@ -15,7 +15,7 @@ MAX_LINES = 400
 # Layers from the bottom: a module may import its own layer and those below. Names are the first
 # part of a module's path under tolerance/ ("tolerance" the package's own __init__).
 LAYERS = [
-    ("tolerance", "simd", "units"),  # the version, the SIMD preference numba reads at import, the units
+    ("tolerance", "simd", "numba_cache", "units"),  # the version, numba's settings read at its import (vector width, cache folder), the units
     ("physics",),  # pure functions over arrays
     ("specs",),  # the input boundary (a vehicle's inertia check reads physics.inertia)
     ("models",),  # the roll models over batches, and a campaign checked against them
