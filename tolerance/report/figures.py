@@ -182,10 +182,13 @@ def trim_response(delta0_deg: np.ndarray, orientation_deg: np.ndarray, value: np
 
 
 @themed
-def outcome_distributions(panels: Sequence[tuple[Quantity, np.ndarray, np.ndarray, Sequence[tuple[float, str]]]], model: str) -> Figure:
-    """Histograms (counts on a log axis) of outcome columns of all samples, flown by `model`, each limit marked.
+def outcome_distributions(panels: Sequence[tuple[Quantity, np.ndarray, np.ndarray, Sequence[tuple[float, str]]]], model: str,
+                          per_bin: str = "vehicles per bin", samples: str = "all samples, binned") -> Figure:  # fmt: skip
+    """Histograms (on a log axis) of outcome columns of samples flown by `model`, each limit
+    marked: counts of all samples by default; an importance-sampled run's weighted shares with
+    its own `per_bin` (the y label) and `samples` (what the note says they are).
 
-    panels : [(column, counts (n_bins,), edges (n_bins + 1,), [(threshold, legend text)])]."""
+    panels : [(column, counts or shares (n_bins,), edges (n_bins + 1,), [(threshold, legend text)])]."""
     nrows, ncols = grid_shape(len(panels), max_cols=2)
     fig, axes = new_figure(nrows, ncols, height_in=3.6 * nrows)
     for ax, (column, counts, edges, limits) in zip(axes.flat, panels):
@@ -196,10 +199,10 @@ def outcome_distributions(panels: Sequence[tuple[Quantity, np.ndarray, np.ndarra
         if limits:
             ax.legend(fontsize="small")
         ax.set_xlabel(column.axis())
-        ax.set_ylabel("vehicles per bin")
+        ax.set_ylabel(per_bin)
     for ax in list(axes.flat)[len(panels):]:
         ax.set_visible(False)
-    note(fig, f"all samples, binned; flown by the {model}")
+    note(fig, f"{samples}; flown by the {model}")
     return fig
 
 

@@ -30,6 +30,7 @@ from tolerance.campaign.trust import MAX_CV, MIN_COVERED, MIN_ESS_EVENTS, PILOT_
 from tolerance.campaign.weighted import estimate, kish
 from tolerance.gate import Verdict, evaluate
 from tolerance.models import get_model
+from tolerance.report import figures
 from tolerance.report import weighted_figures as wf
 from tolerance.report.rows import LOAD_FACTOR, amount, limit_name, tolerance_rows
 from tolerance.report.page import ENV
@@ -198,7 +199,8 @@ def outcome_figure(run: WeightedRun, limits: list):
         top = max([np.nanmax(values, initial=0.0)] + [1.05 * t for t, _ in marks])
         edges = np.linspace(min(np.nanmin(values, initial=0.0), 0.0), top, HISTOGRAM_BINS + 1)
         panels.append((quantity(column), _weighted_histogram(values, w, edges, False), edges, marks))
-    return wf.weighted_outcomes(panels, run.model_label)
+    return figures.outcome_distributions(panels, run.model_label, per_bin="share of vehicles per bin (weighted)",
+                                         samples="final-stage samples weighted by φ/q: the campaign's tolerances")
 
 
 def field_figure(run: WeightedRun):

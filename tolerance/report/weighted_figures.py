@@ -12,7 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
-from tolerance.report.figures import LINESTYLES, NEUTRAL
+from tolerance.report.figures import NEUTRAL
 from tolerance.report.style import CLASS_COLORS, Quantity, grid_shape, new_figure, note, themed
 
 LOCKIN_COLOR = CLASS_COLORS["persistent_lockin"]
@@ -43,29 +43,6 @@ def levels(level: np.ndarray, gamma: np.ndarray, runs: np.ndarray, events: np.nd
     ax.set_ylabel("samples (unweighted)")
     ax.legend(fontsize="small")
     note(fig, f"adaptive levels of the proposal; flown by the {model}")
-    return fig
-
-
-@themed
-def weighted_outcomes(panels: Sequence[tuple[Quantity, np.ndarray, np.ndarray, Sequence[tuple[float, str]]]], model: str) -> Figure:
-    """Weighted histograms of outcome columns over the final stage: the estimated share of the
-    campaign's vehicles per bin (log axis), each limit marked.
-
-    panels : [(column, weighted shares (n_bins,), edges (n_bins + 1,), [(threshold, legend text)])]."""
-    nrows, ncols = grid_shape(len(panels), max_cols=2)
-    fig, axes = new_figure(nrows, ncols, height_in=3.6 * nrows)
-    for ax, (column, shares, edges, limits) in zip(axes.flat, panels):
-        ax.stairs(shares, edges, fill=True, color=NEUTRAL)
-        ax.set_yscale("log")
-        for k, (threshold, text) in enumerate(limits):
-            ax.axvline(threshold, color="k", lw=1.5, ls=LINESTYLES[k % 3], label=text)
-        if limits:
-            ax.legend(fontsize="small")
-        ax.set_xlabel(column.axis())
-        ax.set_ylabel("share of vehicles per bin (weighted)")
-    for ax in list(axes.flat)[len(panels):]:
-        ax.set_visible(False)
-    note(fig, f"final-stage samples weighted by φ/q: the campaign's tolerances; flown by the {model}")
     return fig
 
 
