@@ -1,3 +1,4 @@
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -12,3 +13,16 @@ REFERENCE = CONFIGS / "reference-1969.yaml"
 def reference() -> VehicleConfig:
     """The paper's reference vehicle with no aerodynamic asymmetry (the YAML's C_n0 removed)."""
     return load(VehicleConfig, REFERENCE, ["asymmetry.cn0=0", "asymmetry.cm0=0"])
+
+
+@contextmanager
+def numba_threads(n: int):
+    """numba's kernels on n threads inside the block, on as many as before after it."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(n)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)

@@ -9,7 +9,6 @@ from __future__ import annotations
 import fnmatch
 from pathlib import Path
 
-import numba
 import numpy as np
 import pandas as pd
 import pytest
@@ -19,6 +18,8 @@ from tolerance.models.batch import make_batch
 from tolerance.specs import VehicleConfig, load
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import field_info, numeric_fields
+
+from ..conftest import numba_threads
 
 REFERENCE = Path(__file__).resolve().parents[2] / "configs" / "reference-1969.yaml"
 
@@ -76,12 +77,8 @@ def test_a_vehicle_does_not_depend_on_its_batch_its_place_or_the_threads(name, b
     pd.testing.assert_frame_equal(parts, table.iloc[order].reset_index(drop=True))  # to the bit
     if own_workers(model):
         return  # its processes, not numba's threads
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
+    with numba_threads(1):
         alone = model.outcomes(batch)
-    finally:
-        numba.set_num_threads(before)
     pd.testing.assert_frame_equal(alone, table)
 
 

@@ -14,6 +14,8 @@ from tolerance.models.batch import make_batch, mostly_distinct
 from tolerance.physics import block_kernels
 from tolerance.physics.block_kernels import block_kernel, run_blocks
 
+from ..conftest import numba_threads
+
 
 @block_kernel
 def _count(first, stop, seen, calls):
@@ -27,12 +29,8 @@ def _count(first, stop, seen, calls):
 @settings(max_examples=60, deadline=None)
 def test_every_block_is_flown_once_in_ranges_that_tile_them(n_blocks, threads):
     seen, calls = np.zeros(n_blocks), np.full(n_blocks + 1, -1)
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(threads)
+    with numba_threads(threads):
         run_blocks(_count, n_blocks, seen, calls)
-    finally:
-        numba.set_num_threads(before)
     np.testing.assert_array_equal(seen, np.ones(n_blocks))
     starts = np.flatnonzero(calls[:n_blocks] >= 0)
     if n_blocks:  # the calls' ranges follow one another from 0 to n_blocks
@@ -57,10 +55,6 @@ def test_a_models_outcomes_do_not_depend_on_the_number_of_threads(reference, mod
     assert mostly_distinct(batch) == own_trajectories
     flown = get_model(model)
     together = flown.outcomes(batch)
-    before = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
+    with numba_threads(1):
         alone = flown.outcomes(batch)
-    finally:
-        numba.set_num_threads(before)
     pd.testing.assert_frame_equal(together, alone)

@@ -3,7 +3,6 @@ step convergence, the frame rotation, and agreement with the analytical roll pro
 
 import dataclasses
 
-import numba
 import numpy as np
 import pandas as pd
 import pytest
@@ -26,7 +25,7 @@ from tolerance.physics.trajectory import Earth, point_mass_trajectory
 from tolerance.specs import VehicleConfig, load
 from tolerance.units import RAD_PER_DEG
 
-from ..conftest import CONFIGS
+from ..conftest import CONFIGS, numba_threads
 
 G0 = 32.174
 R_EARTH = 6371000.0 / 0.3048
@@ -373,12 +372,8 @@ def test_a_vehicle_flies_alike_in_any_block_and_on_any_number_of_threads(mixed):
     alone (a block of 1: no vector lanes at all)."""
     together = flown(mixed)
     assert len(set(together[1])) == mixed.n  # runs of unlike length
-    threads = numba.get_num_threads()
-    try:
-        numba.set_num_threads(1)
+    with numba_threads(1):
         one_thread = flown(mixed)
-    finally:
-        numba.set_num_threads(threads)
     backwards = flown(mixed, np.arange(mixed.n)[::-1])
     for a, b in zip(together, one_thread):
         np.testing.assert_array_equal(a, b)
