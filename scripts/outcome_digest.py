@@ -27,12 +27,18 @@ from tolerance.specs.vehicle import VehicleConfig
 CONFIGS = Path(tolerance.__file__).resolve().parents[1] / "configs"  # the checkout's own
 
 
-def batches(n: int) -> dict[str, object]:
+def spread_columns(n: int) -> tuple[dict, dict]:
+    """n vehicles' columns (seed 22): the asymmetries and entry roll rate alone (one shared
+    trajectory), and the same with the entry speed and C_m_alpha spread (a trajectory each)."""
     rng = np.random.default_rng(22)
     asymmetries = {"asymmetry.cn0": rng.normal(2e-4, 2e-4, n), "asymmetry.cm0": rng.normal(0.0, 1e-4, n),
                    "asymmetry.cg_offset_y_ft": rng.normal(0.0, 0.002, n), "asymmetry.cg_offset_z_ft": rng.normal(0.0, 0.002, n),
                    "entry.roll_rate_rad_s": rng.uniform(8.0, 18.0, n)}  # fmt: skip
-    spread = {**asymmetries, "entry.velocity_ft_s": rng.normal(19500.0, 50.0, n), "aero.scale.cma": rng.normal(1.0, 0.05, n)}
+    return asymmetries, {**asymmetries, "entry.velocity_ft_s": rng.normal(19500.0, 50.0, n), "aero.scale.cma": rng.normal(1.0, 0.05, n)}
+
+
+def batches(n: int) -> dict[str, object]:
+    asymmetries, spread = spread_columns(n)
     reference = load(VehicleConfig, CONFIGS / "reference-1969.yaml")
     mach = load(VehicleConfig, CONFIGS / "reference-1969-mach.yaml")
     return {"stored": make_batch(reference, asymmetries), "fused": make_batch(mach, spread)}

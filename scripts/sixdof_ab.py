@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from outcome_digest import spread_columns
 from tolerance.bench import _random_asymmetries
 from tolerance.models import sixdof as model
 from tolerance.models.batch import earth_of, flight_conditions, make_batch
@@ -41,11 +42,7 @@ def flight_inputs(config_file: str, columns: dict) -> tuple:
 
 
 def batches(n: int) -> dict[str, tuple]:
-    rng = np.random.default_rng(22)
-    spread = {"asymmetry.cn0": rng.normal(2e-4, 2e-4, n), "asymmetry.cm0": rng.normal(0.0, 1e-4, n),
-              "asymmetry.cg_offset_y_ft": rng.normal(0.0, 0.002, n), "asymmetry.cg_offset_z_ft": rng.normal(0.0, 0.002, n),
-              "entry.roll_rate_rad_s": rng.uniform(8.0, 18.0, n)}  # fmt: skip
-    mach = {**spread, "entry.velocity_ft_s": rng.normal(19500.0, 50.0, n), "aero.scale.cma": rng.normal(1.0, 0.05, n)}
+    spread, mach = spread_columns(n)
     return {"bench": flight_inputs("reference-1969.yaml", _random_asymmetries(n, 1)),
             "reference": flight_inputs("reference-1969.yaml", spread), "mach": flight_inputs("reference-1969-mach.yaml", mach)}
 
