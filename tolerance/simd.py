@@ -1,20 +1,28 @@
-"""The vector width numba's kernels are compiled for: the widest the CPU has.
+"""The target numba's kernels are compiled for: one canonical CPU per instruction set where
+the host allows it, else the widest vectors the host has.
 
-LLVM's tuning for the AVX-512 Intel CPUs (Skylake-X onwards) prefers 256-bit vectors
+An AVX2 host without AVX-512 (AMD Zen, Intel Haswell to Alder Lake) compiles for LLVM's
+x86-64-v3, with that level's features named explicitly (CANONICAL_AVX2), rather than for its
+own CPU name and feature list: the target is part of numba's cache key, so kernels compiled on
+one AVX2 machine load on every other, and an install can carry them compiled
+(tolerance.numba_cache). The same loops, 4 doubles wide, to the bit; the speed is the host
+tuning's within the noise (docs/batched-kernels.md, "A cold first run").
+
+On an AVX-512 host, LLVM's tuning for the Intel CPUs (Skylake-X onwards) prefers 256-bit vectors
 (`prefer-256-bit`), so the loops over vehicles ran 4 doubles wide where the registers hold 8;
 without that preference the fused analytical kernel costs 16 us a vehicle instead of 20-21 us
-(docs/batched-kernels.md). A lane's arithmetic is the same at either width, so results do
-not change. numba takes its target features from NUMBA_CPU_FEATURES when it makes its code
+(docs/batched-kernels.md): such a host keeps its own CPU and features, less that preference. A
+lane's arithmetic is the same at either width, so results do not change.
+
+numba takes its target from NUMBA_CPU_NAME and NUMBA_CPU_FEATURES when it makes its code
 generator, at the first function decorated for it (tolerance's modules decorate theirs when
-imported); `tolerance` has `prefer_full_width` called before then (just before numba is
-imported: configure_numba_when_it_loads), which sets it to the host's
-features less that preference unless the user has chosen the target (NUMBA_CPU_FEATURES,
+imported); `tolerance` has `choose_target` called before then (just before numba is imported:
+configure_numba_when_it_loads) unless the user has chosen the target (NUMBA_CPU_FEATURES,
 NUMBA_CPU_NAME or NUMBA_ENABLE_AVX). A process that imported numba before tolerance may have
-its code generator already (numba reads its settings when imported) and keeps numba's width:
+its code generator already (numba reads its settings when imported) and keeps numba's target:
 NUMBA_CPU_FEATURES is then set to the host's features as numba takes them. Either way the
-workers it starts inherit the setting and compile the same kernels as it does: the features
-are part of numba's cache key, so kernels cached for another width are compiled again, not
-reused.
+workers it starts inherit the setting and compile the same kernels as it does: the target is
+part of numba's cache key, so kernels cached for another are compiled again, not reused.
 """
 
 from __future__ import annotations
@@ -26,6 +34,10 @@ import sys
 from tolerance.numba_cache import key_cache_by_source
 
 FULL_WIDTH = "-prefer-256-bit"
+# LLVM's x86-64-v3 (AVX2, FMA, BMI1/2 and what they build on): the CPU an AVX2 host without
+# AVX-512 compiles for, with these features (the target, and so the cache key, of all of them).
+CANONICAL_AVX2 = ("x86-64-v3", "+avx,+avx2,+bmi,+bmi2,+cx16,+f16c,+fma,+lzcnt,+movbe,+popcnt,+sahf,+sse3,+sse4.1,"
+                  "+sse4.2,+ssse3,+xsave")  # fmt: skip
 
 
 class _BeforeNumba(importlib.abc.MetaPathFinder):
@@ -40,9 +52,9 @@ class _BeforeNumba(importlib.abc.MetaPathFinder):
 
 
 def configure_numba() -> None:
-    """numba's settings from tolerance: the vector width (prefer_full_width) and the cache's
-    folder (tolerance.numba_cache)."""
-    prefer_full_width()
+    """numba's settings from tolerance: the target (choose_target) and the cache's folder
+    (tolerance.numba_cache)."""
+    choose_target()
     key_cache_by_source()
 
 
@@ -54,9 +66,10 @@ def configure_numba_when_it_loads() -> None:
         sys.meta_path.insert(0, _BeforeNumba())
 
 
-def prefer_full_width() -> None:
-    """Set NUMBA_CPU_FEATURES to the host's features with FULL_WIDTH (without, when numba was
-    imported first), if the user has not chosen numba's target."""
+def choose_target() -> None:
+    """NUMBA_CPU_NAME and NUMBA_CPU_FEATURES for this host, unless the user has chosen numba's
+    target: CANONICAL_AVX2 on a host with its features and no AVX-512, else the host's features
+    with FULL_WIDTH (when numba was imported first: its features as they are)."""
     if any(name in os.environ for name in ("NUMBA_CPU_FEATURES", "NUMBA_CPU_NAME", "NUMBA_ENABLE_AVX")):
         return
     import llvmlite.binding as llvm
@@ -65,8 +78,17 @@ def prefer_full_width() -> None:
         features = llvm.get_host_cpu_features().flatten()
     except RuntimeError:  # LLVM cannot tell the host's features: numba's default then
         return
-    if features:
-        os.environ["NUMBA_CPU_FEATURES"] = features if "numba" in sys.modules else f"{features},{FULL_WIDTH}"
+    if not features:
+        return
+    if "numba" in sys.modules:  # numba's code generator may have its target: the workers take the same
+        os.environ["NUMBA_CPU_FEATURES"] = features
+        return
+    enabled = {f[1:] for f in features.split(",") if f.startswith("+")}
+    cpu, canonical = CANONICAL_AVX2
+    if "avx512f" not in enabled and enabled >= {f[1:] for f in canonical.split(",")}:
+        os.environ["NUMBA_CPU_NAME"], os.environ["NUMBA_CPU_FEATURES"] = cpu, canonical
+    else:
+        os.environ["NUMBA_CPU_FEATURES"] = f"{features},{FULL_WIDTH}"
 
 
 # Instruction sets by the LLVM feature that marks them, widest first; and the vector registers

@@ -1,5 +1,6 @@
-"""numba's target: the host's features without the preference for 256-bit vectors, unless the
-user chose the target (tolerance.simd)."""
+"""numba's target: the canonical AVX2 CPU on a host with its features and no AVX-512, else the
+host's features without the preference for 256-bit vectors, unless the user chose the target
+(tolerance.simd)."""
 
 import json
 import os
@@ -18,13 +19,40 @@ def _clean_environment():
     return {k: v for k, v in os.environ.items() if k not in USER_CHOICES}
 
 
-def test_numba_compiles_for_the_full_width_once_tolerance_is_imported():
+def _expected_target(features: str) -> tuple[str, str]:
+    """(CPU name, features) tolerance chooses for a host of `features` (LLVM's flattened list)."""
+    enabled = {f[1:] for f in features.split(",") if f.startswith("+")}
+    cpu, canonical = simd.CANONICAL_AVX2
+    if "avx512f" not in enabled and enabled >= {f[1:] for f in canonical.split(",")}:
+        return cpu, canonical
+    return llvm.get_host_cpu_name(), f"{features},{simd.FULL_WIDTH}"
+
+
+def test_numba_compiles_for_the_chosen_target_once_tolerance_is_imported():
     """In a fresh interpreter, importing tolerance before numba gives numba's code generator
-    (whose features are also its cache key) the host's features plus FULL_WIDTH."""
+    (whose CPU name and features are also its cache key) the target of _expected_target."""
     code = ("import tolerance, numba\nfrom numba.core.registry import cpu_target\n"
-            "print(cpu_target.target_context.codegen().magic_tuple()[2])")  # fmt: skip
+            "print(*cpu_target.target_context.codegen().magic_tuple()[1:])")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], env=_clean_environment(), capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == f"{llvm.get_host_cpu_features().flatten()},{simd.FULL_WIDTH}"
+    assert tuple(out.stdout.split()) == _expected_target(llvm.get_host_cpu_features().flatten())
+
+
+@pytest.mark.parametrize("host, canonical", [
+    ("+avx,+avx2,+bmi,+bmi2,+cx16,+f16c,+fma,+lzcnt,+movbe,+popcnt,+sahf,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave,+adx", True),
+    ("+avx,+avx2,+bmi,+bmi2,+cx16,+f16c,+fma,+lzcnt,+movbe,+popcnt,+sahf,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave,+avx512f", False),
+    ("+avx,-avx2,+bmi,+bmi2,+cx16,+f16c,+fma,+lzcnt,+movbe,+popcnt,+sahf,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave", False),
+    ("+avx,+avx2,+bmi,+cx16,+f16c,+fma,+lzcnt,+movbe,+popcnt,+sahf,+sse3,+sse4.1,+sse4.2,+ssse3,+xsave", False),
+])  # fmt: skip
+def test_an_avx2_host_without_avx512_compiles_for_the_canonical_cpu(monkeypatch, host, canonical):
+    """Every x86-64-v3 feature and no AVX-512: the canonical CPU and features (one cache key for
+    all such hosts); AVX-512, or a feature missing: the host's own, less the 256-bit preference."""
+    for name in USER_CHOICES:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.delitem(sys.modules, "numba", raising=False)  # as when tolerance is imported first
+    monkeypatch.setattr(llvm, "get_host_cpu_features", lambda: type("F", (), {"flatten": lambda self: host})())
+    simd.choose_target()
+    chosen = (os.environ.get("NUMBA_CPU_NAME"), os.environ["NUMBA_CPU_FEATURES"])
+    assert chosen == (simd.CANONICAL_AVX2 if canonical else (None, f"{host},{simd.FULL_WIDTH}"))
 
 
 def test_after_numba_the_width_is_numbas_and_the_workers_compile_the_same():
@@ -42,17 +70,19 @@ def test_a_target_the_user_chose_is_left_alone(monkeypatch, choice):
     for name in USER_CHOICES:
         monkeypatch.delenv(name, raising=False)
     monkeypatch.setenv(choice, "generic" if choice == "NUMBA_CPU_NAME" else "0")
-    simd.prefer_full_width()
+    simd.choose_target()
     assert os.environ[choice] == ("generic" if choice == "NUMBA_CPU_NAME" else "0")
     assert choice == "NUMBA_CPU_FEATURES" or "NUMBA_CPU_FEATURES" not in os.environ
 
 
-def test_without_a_choice_the_features_are_the_hosts_and_full_width(monkeypatch):
+def test_without_a_choice_the_target_is_the_hosts_rule(monkeypatch):
     for name in USER_CHOICES:
         monkeypatch.delenv(name, raising=False)
     monkeypatch.delitem(sys.modules, "numba", raising=False)  # as when tolerance is imported first
-    simd.prefer_full_width()
-    assert os.environ["NUMBA_CPU_FEATURES"] == f"{llvm.get_host_cpu_features().flatten()},{simd.FULL_WIDTH}"
+    simd.choose_target()
+    cpu, features = _expected_target(llvm.get_host_cpu_features().flatten())
+    assert os.environ["NUMBA_CPU_FEATURES"] == features
+    assert os.environ.get("NUMBA_CPU_NAME", llvm.get_host_cpu_name()) == cpu
 
 
 @pytest.mark.parametrize("cpu, instruction_set, width", [("haswell", "AVX2", 4), ("sandybridge", "AVX", 4), ("generic", "SSE2", 2)])
