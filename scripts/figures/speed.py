@@ -30,6 +30,15 @@ def _startup(name: str, command: str, repeats: int = 5) -> Figure:
     return Figure(name, "none (start-up)", steps, lambda run: {"wall_s": min(run.walls)}, (SPEED,), timing=True)
 
 
+def _cold_start(run) -> dict[str, float]:
+    """The README's first run after an install (the carried kernels) and without them (an empty
+    cache), cold and warm: the round of the median difference of each (scripts/cold_start.py)."""
+    best = run.json()["median"]
+    runs = {f"{setting}_{when}_{key}": best[setting][when][key] for setting in best for when in ("cold", "warm")
+            for key in ("wall_s", "compile_s", "load")}  # fmt: skip
+    return runs | {f"{setting}_cold_minus_warm_s": best[setting]["cold_minus_warm_s"] for setting in best}
+
+
 def _tilt_cost(run) -> dict[str, float]:
     """CPU microseconds a vehicle of the linear and analytical models, with and without a tilt."""
     found = re.findall(r"^(\w+), (none|tilt[^:]*): ([\d.]+) us", run.outputs[-1], flags=re.M)
@@ -48,6 +57,8 @@ SPEED_FIGURES: list[Figure] = [
     _run("speed-baseline", "linear screen, sixdof truth", f"tolerance run {BASELINE}"),
     _run("speed-baseline-cold", "linear screen, sixdof truth", f"tolerance run {BASELINE}",
          {"NUMBA_CACHE_DIR": "numba-cache-empty"}),  # relative: in the fresh scratch directory, a cold cache
+    Figure("speed-cold-start", "linear screen, sixdof truth", (Step("python scripts/cold_start.py --rounds 3 --json", shown=False),),
+           _cold_start, (SPEED,), timing=True),  # fmt: skip
     _run("speed-baseline-1m", "linear screen, sixdof truth", f"tolerance run {BASELINE} --samples 1000000 --jobs 2", report=True),
     _run("speed-full-1m", "analytical screen (every vehicle its own trajectory)", f"tolerance run {FULL} --samples 1000000 --jobs 2"),
     _run("speed-signoff", "linear screen, sixdof truth (truth_samples: auto)",
