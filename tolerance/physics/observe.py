@@ -7,7 +7,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 # Rows of the observation array (N_OBS, n_vehicles), so that a row is contiguous across
 # vehicles (SIMD in the kernels); step indices are stored as floats, -1: never.
@@ -22,24 +23,41 @@ def new_observations(n: int) -> np.ndarray:
     return obs
 
 
+def _cell(obs, row, v):
+    """The index of observation `row` of column v (compiled code only, see observe_step)."""
+
+
+@overload(_cell, inline="always")
+def _cell_index(obs, row, v):
+    if isinstance(v, types.UniTuple):  # (index of row 0, distance between rows) in a flat obs
+        return lambda obs, row, v: np.uint64(v[0] + row * v[1])
+    return lambda obs, row, v: (row, v)
+
+
 @njit(cache=True, error_model="numpy")
 def observe_step(obs, v, k, max_q_step, p, p0, pcr, gn, lock_floor):
-    """Fold step k (roll rate p, critical rate pcr, load factor gn) into column v of obs.
+    """Fold step k (roll rate p, critical rate pcr, load factor gn) into column v of obs
+    (N_OBS, n), or, with v a pair (index of its first row, distance between rows), of a flat
+    obs: rows a constant distance apart in a kernel's flat work array, which the compiler can
+    tell from its other rows (from a local array it could not, and left the loop scalar).
     Per-vehicle choices are selects rather than branches so that a loop over v vectorises."""
     ratio = abs(p) / pcr
+    first_res, above, min_ratio = _cell(obs, FIRST_RES, v), _cell(obs, ABOVE, v), _cell(obs, MIN_RATIO, v)
+    first_low, dwell, sign_change = _cell(obs, FIRST_LOW, v), _cell(obs, DWELL, v), _cell(obs, SIGN_CHANGE, v)
     if k <= max_q_step:  # invariant across a loop over v: the compiler unswitches it
-        crossed = (obs[ABOVE, v] > 0.0) & (ratio <= 1.0) & (obs[FIRST_RES, v] < 0.0)
-        obs[FIRST_RES, v] = k if crossed else obs[FIRST_RES, v]
-        obs[ABOVE, v] = 1.0 if ratio > 1.0 else 0.0
-        obs[MIN_RATIO, v] = min(obs[MIN_RATIO, v], ratio)
-        low = (ratio < lock_floor) & (obs[FIRST_LOW, v] < 0.0)
-        obs[FIRST_LOW, v] = k if low else obs[FIRST_LOW, v]
-        obs[DWELL, v] += 1.0 if (lock_floor <= ratio) & (ratio * lock_floor <= 1.0) else 0.0
-        obs[SIGN_CHANGE, v] = 1.0 if p * p0 < 0.0 else obs[SIGN_CHANGE, v]
+        crossed = (obs[above] > 0.0) & (ratio <= 1.0) & (obs[first_res] < 0.0)
+        obs[first_res] = k if crossed else obs[first_res]
+        obs[above] = 1.0 if ratio > 1.0 else 0.0
+        obs[min_ratio] = min(obs[min_ratio], ratio)
+        low = (ratio < lock_floor) & (obs[first_low] < 0.0)
+        obs[first_low] = k if low else obs[first_low]
+        obs[dwell] += 1.0 if (lock_floor <= ratio) & (ratio * lock_floor <= 1.0) else 0.0
+        obs[sign_change] = 1.0 if p * p0 < 0.0 else obs[sign_change]
         if k == max_q_step:
-            obs[P_MAX_Q, v] = p
-            obs[PCR_MAX_Q, v] = pcr
-    obs[MAX_GN, v] = max(obs[MAX_GN, v], gn)
+            obs[_cell(obs, P_MAX_Q, v)] = p
+            obs[_cell(obs, PCR_MAX_Q, v)] = pcr
+    max_gn = _cell(obs, MAX_GN, v)
+    obs[max_gn] = max(obs[max_gn], gn)
 
 
 @dataclass(frozen=True)

@@ -89,13 +89,16 @@ TRAJ, LAST_STEP = P + 1, P + 2  # stored: the row of the flight conditions and i
 PCR, PER_PCR, MU, ALPHA0, BETA0, DAMP, ACCEL, LOAD, QBAR, TORQUE = range(10)
 N_TERMS = 10
 TERMS = LAST_STEP + 1  # row TERMS + s * N_TERMS + term: sample slot s = 0, 1, 2
-N_STORED = TERMS + 3 * N_TERMS
+# The observations (observe's rows, N_OBS of them from OBSERVED): in the work array, at constant
+# distances from its other rows, so that the observing loop vectorises (observe.observe_step).
+OBSERVED = TERMS + 3 * N_TERMS
+N_STORED = OBSERVED + N_OBS
 # Fused: its trajectories' rows (point_mass, from row PM); the last valid sample, highest q so
 # far and the step it belongs to, the step whose figures are kept aside (the max-q step), whether
-# to keep them.
+# to keep them; the observations kept aside (N_OBS rows from KEPT).
 PM = N_STORED
-LAST, Q_TOP, K_TOP, K_MAX, ASIDE = range(PM + point_mass.N_ROWS, PM + point_mass.N_ROWS + 5)
-N_FUSED = ASIDE + 1
+LAST, Q_TOP, K_TOP, K_MAX, ASIDE, KEPT = range(PM + point_mass.N_ROWS, PM + point_mass.N_ROWS + 6)
+N_FUSED = KEPT + N_OBS
 
 
 @ir_inlined
@@ -176,8 +179,8 @@ def _tilted_trim(work, o, j, row, lam):
 
 
 @inlined
-def _observe(work, o, j, k, max_q_step, active, ob, lock_floor, tilted):
-    """Fold step k (sample slot 0) of vehicle j into column j of ob; a vehicle past its last
+def _observe(work, o, j, k, max_q_step, active, lock_floor, tilted):
+    """Fold step k (sample slot 0) of vehicle j into its rows OBSERVED; a vehicle past its last
     step (active False) adds no load factor (g_N of Eq. 22, of the tilted trim where `tilted`)."""
     p = work[_ix(o, P, j)]
     lam, mu = p * work[_ix(o, TERMS + PER_PCR, j)], work[_ix(o, TERMS + MU, j)]
@@ -187,7 +190,8 @@ def _observe(work, o, j, k, max_q_step, active, ob, lock_floor, tilted):
         beta_t, alpha_t = _tilted_trim(work, o, j, TERMS, lam)
         tilted_gn = work[_ix(o, TERMS + LOAD, j)] * np.sqrt(alpha_t * alpha_t + beta_t * beta_t)
         gn = tilted_gn if work[_ix(o, TILTED, j)] > 0.0 else gn
-    observe_step(ob, j, k, max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, TERMS + PCR, j)], gn if active else 0.0, lock_floor)
+    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, TERMS + PCR, j)],
+                 gn if active else 0.0, lock_floor)  # fmt: skip
 
 
 @inlined
@@ -202,13 +206,13 @@ def _step(work, o, j, dt, tilted):
 
 
 @inlined
-def _observe_and_step(work, o, m, k, max_q_step, ob, lock_floor, dt, stored, tilted):
+def _observe_and_step(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted):
     """Step k of the block's first m vehicles: observed, then p stepped where the run goes on
     (stored: k before the vehicle's last step; fused: its samples reach 2k + 2). `stored` and
     `tilted` constants where called: the block's loops compiled for them."""
     for j in range(m):
         active = k <= work[_ix(o, LAST_STEP, j)] if stored else work[_ix(o, LAST, j)] >= 2 * k
-        _observe(work, o, j, k, max_q_step, active, ob, lock_floor, tilted)
+        _observe(work, o, j, k, max_q_step, active, lock_floor, tilted)
     for j in range(m):
         stepped = _step(work, o, j, dt, tilted)
         if (k < work[_ix(o, LAST_STEP, j)]) if stored else (work[_ix(o, LAST, j)] >= 2 * k + 2):
@@ -225,9 +229,9 @@ def _tilted(work, o, m):
 
 
 @inlined
-def _start(work, o, ob, m, members, per_vehicle, fresh):
+def _start(work, o, m, members, per_vehicle, fresh):
     """Copy vehicles members[:m] into the block's work rows (p = p_i, the vehicle factors)
-    and fresh observations (observe.new_observations) into ob."""
+    and fresh observations (observe.new_observations) into its rows OBSERVED."""
     for r in range(N_VEHICLE):
         for j in range(m):
             work[_ix(o, r, j)] = per_vehicle[r, members[j]]
@@ -239,7 +243,7 @@ def _start(work, o, ob, m, members, per_vehicle, fresh):
         work[_ix(o, OFFSET_D, j)], work[_ix(o, P, j)] = work[_ix(o, OFFSET, j)] / work[_ix(o, LENGTH, j)], work[_ix(o, P0, j)]
     for r in range(N_OBS):
         for j in range(m):
-            ob[r, j] = fresh[r]
+            work[_ix(o, OBSERVED + r, j)] = fresh[r]
 
 
 @inlined
@@ -282,13 +286,13 @@ def _stored_kernel(
     keep = history.shape[0] == obs.shape[1]
     for b in range(first, stop):
         o = b * N_STORED * ROW
-        ob, members = np.empty((N_OBS, ROW)), np.empty(BLOCK, dtype=np.int64)
+        members = np.empty(BLOCK, dtype=np.int64)
         m = block_hi[b] - block_lo[b]
         n_steps = 0
         for j in range(m):
             members[j] = order[block_lo[b] + j]
             n_steps = max(n_steps, last_step[traj[members[j]]])
-        _start(work, o, ob, m, members, per_vehicle, fresh)
+        _start(work, o, m, members, per_vehicle, fresh)
         for j in range(m):
             work[_ix(o, TRAJ, j)], work[_ix(o, LAST_STEP, j)] = traj[members[j]], last_step[traj[members[j]]]
         g, mq, tilted = traj[members[0]], max_q_step[traj[members[0]]], _tilted(work, o, m)
@@ -305,13 +309,13 @@ def _stored_kernel(
                 for j in range(m):
                     history[members[j], k] = work[_ix(o, P, j)]
             if tilted:
-                _observe_and_step(work, o, m, k, mq, ob, lock_floor, dt, True, True)
+                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, True)
             else:
-                _observe_and_step(work, o, m, k, mq, ob, lock_floor, dt, True, False)
+                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, False)
             _next_slot(work, o, m)
         for r in range(N_OBS):
             for j in range(m):
-                obs[r, members[j]] = ob[r, j]
+                obs[r, members[j]] = work[_ix(o, OBSERVED + r, j)]
 
 
 def _blocks(traj: np.ndarray, max_q_step: np.ndarray, per_vehicle: np.ndarray):

@@ -23,9 +23,11 @@ from tolerance.physics.roll import (
     BLOCK,
     K_MAX,
     K_TOP,
+    KEPT,
     LAST,
     N_FUSED,
     N_TERMS,
+    OBSERVED,
     PM,
     Q_TOP,
     QBAR,
@@ -79,12 +81,11 @@ def _fused_kernel(
     arrays = (drag, density, tables, nodes, cells, air, constants)
     for b in range(first, stop):
         o, lo = b * N_FUSED * ROW, b * BLOCK
-        ob, aside = np.empty((N_OBS, ROW)), np.empty((N_OBS, ROW))
         members, again = np.empty(BLOCK, dtype=np.int64), np.empty(BLOCK, dtype=np.int64)
         m = min(BLOCK, h0.size - lo)
         for j in range(m):
             members[j] = lo + j
-        _start(work, o, ob, m, members, per_vehicle, fresh)
+        _start(work, o, m, members, per_vehicle, fresh)
         pm = o + PM * ROW  # the block's trajectories
         point_mass.start(work, pm, lo, m, np.int64(ROW), h0, v0, gamma0)
         for j in range(m):
@@ -109,13 +110,13 @@ def _fused_kernel(
                 if work[_ix(o, ASIDE, j)] > 0.0:
                     work[_ix(o, K_MAX, j)] = k
             if tilted:
-                _observe_and_step(work, o, m, k, k, ob, lock_floor, dt, False, True)
+                _observe_and_step(work, o, m, k, k, lock_floor, dt, False, True)
             else:
-                _observe_and_step(work, o, m, k, k, ob, lock_floor, dt, False, False)
+                _observe_and_step(work, o, m, k, k, lock_floor, dt, False, False)
             for r in range(N_OBS):
                 for j in range(m):
                     if work[_ix(o, ASIDE, j)] > 0.0:
-                        aside[r, j] = ob[r, j]
+                        work[_ix(o, KEPT + r, j)] = work[_ix(o, OBSERVED + r, j)]
             running = 0
             for j in range(m):  # apart: a count in a loop above keeps it from vectorising
                 running += work[_ix(o, LAST, j)] >= 2 * k + 2
@@ -124,7 +125,7 @@ def _fused_kernel(
             _next_slot(work, o, m)
         for j in range(m):
             for r in range(N_OBS):
-                obs[r, lo + j] = ob[r, j] if r == observe.MAX_GN else aside[r, j]
+                obs[r, lo + j] = work[_ix(o, (OBSERVED if r == observe.MAX_GN else KEPT) + r, j)]
             max_q_step[lo + j] = work[_ix(o, K_MAX, j)]
 
 
