@@ -47,7 +47,8 @@ def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFra
     steps: a vehicle's figures are the same either way)."""
     if flight is None and mostly_distinct(batch):
         entries = point_masses_of(batch, np.arange(batch.n))
-        return outcome_table(batch, integrate_roll_fused(entries, roll_vehicles(batch), batch.config.classifier.lock_floor))
+        vehicles = roll_vehicles(batch, own_trajectories=True)
+        return outcome_table(batch, integrate_roll_fused(entries, vehicles, batch.config.classifier.lock_floor))
     groups = batch.trajectory_groups[1]
     n_groups = groups.max(initial=0) + 1
     if flight is not None or n_groups == 1:

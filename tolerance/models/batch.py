@@ -247,16 +247,18 @@ def flight_conditions(batch: Batch, step_s: float | None = None) -> FlightCondit
     return flight.regroup(inverse, aero_tables(groups, np.arange(groups.n)))
 
 
-def roll_vehicles(batch: Batch) -> RollVehicles:
+def roll_vehicles(batch: Batch, own_trajectories: bool = False) -> RollVehicles:
     """The vehicles of the linear model and the analytical program, in the frame of their c.g.
-    offset; SpecError for a tilt beyond their small-angle range (check_small_tilt)."""
+    offset; SpecError for a tilt beyond their small-angle range (check_small_tilt).
+    own_trajectories: vehicle i flies trajectory i (a fused kernel's batch), which spares
+    grouping the batch by trajectory (an np.unique of its rows, 5 % of a fused chunk)."""
     check_small_tilt(batch)
     dy, dz = batch["asymmetry.cg_offset_y_ft"], batch["asymmetry.cg_offset_z_ft"]
     offset, cm0, cn0 = rotate_to_offset_frame(dy, dz, batch["asymmetry.cm0"], batch["asymmetry.cn0"])
     _, pitch, yaw, pxy, pxz = body_inertia(batch)
     mean, half_difference, pyz, pxy, pxz = offset_frame_inertia(pitch, yaw, pxy, pxz, np.arctan2(dz, dy))
     return RollVehicles(
-        traj=batch.trajectory_groups[1],
+        traj=np.arange(batch.n) if own_trajectories else batch.trajectory_groups[1],
         mass_slug=batch["mass.mass_slug"],
         area_ft2=batch["mass.reference_area_ft2"],
         length_ft=batch["mass.reference_length_ft"],
