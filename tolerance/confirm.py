@@ -22,6 +22,7 @@ from tolerance.campaign.runner import run_campaign
 from tolerance.campaign.widths import scaled, width_values
 from tolerance.gate import evaluate
 from tolerance.specs.campaign import CampaignSpec
+from tolerance.specs.methods import MONTE_CARLO
 from tolerance.specs.vehicle import VehicleConfig
 
 MAX_CONFIRMATIONS = 3
@@ -38,7 +39,7 @@ def truth_run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, job
     """Run `campaign` as a multi-fidelity Monte Carlo campaign with truth_samples: auto into run_dir (or read it, when complete for the
     same campaign) and gate it: the verdict's payload, with the run directory and truth runs."""
     data = campaign.model_dump()
-    at = CampaignSpec.model_validate({**data, "method": "monte_carlo", "models": {**data["models"], "truth_samples": "auto"}})
+    at = CampaignSpec.model_validate({**data, "method": MONTE_CARLO, "models": {**data["models"], "truth_samples": "auto"}})
     manifest = run_campaign(at, vehicle, run_dir, jobs=jobs, resume=True, progress=False)
     verdict = evaluate(run_dir)
     seconds = (manifest.get("timings_s") or {}).get("total_s") if not manifest.get("nothing_to_do") else 0.0

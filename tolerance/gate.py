@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from tolerance.campaign import integrity, store
@@ -41,6 +41,7 @@ class Verdict:
     effective_sample_size: float
     warnings: tuple[str, ...]
     detail: str = ""  # appended to a FAIL line: decided, undecided, or the runs it would take
+    basis: str = field(default="", repr=False)  # the design's wording of what P rests on (ProbabilityResult.basis)
 
     @property
     def verdict(self) -> str:
@@ -48,8 +49,8 @@ class Verdict:
 
     @property
     def line(self) -> str:
-        if self.method == "importance":
-            basis = f"{self.runs:,} importance-sampled {self.model} runs of the final stage, method {self.method}"
+        if self.basis:
+            basis = self.basis
         elif self.fidelity == "truth":
             basis = (f"{self.runs:,} {self.model} runs over {self.vehicles:,} {self.screen}-screened vehicles, "
                      f"method {self.method}")  # fmt: skip
@@ -63,7 +64,8 @@ class Verdict:
 
     def payload(self) -> dict:
         """For `gate --json`: every field (ints as ints), the verdict word and line."""
-        return {"verdict": self.verdict, "line": self.line, **asdict(self), "warnings": list(self.warnings)}
+        fields = {k: v for k, v in asdict(self).items() if k != "basis"}  # in the line
+        return {"verdict": self.verdict, "line": self.line, **fields, "warnings": list(self.warnings)}
 
 
 def evaluate(
@@ -103,7 +105,7 @@ def evaluate(
     integrity.check_bounds(gated, Path(run_dir) / store.LOCKIN)
     return Verdict(high < threshold, manifest["campaign"], result.fidelity, result.model, screen, result.method, result.vehicles,
                    result.runs, result.n_lockin, float(result.p_lockin), float(low), float(high), float(threshold),
-                   float(confidence), float(ess), result.warnings, result.detail)  # fmt: skip
+                   float(confidence), float(ess), result.warnings, result.detail, result.basis)  # fmt: skip
 
 
 def check_junit(path: Path) -> Path:

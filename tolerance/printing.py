@@ -15,7 +15,8 @@ def campaign_lines(payload: dict, campaign) -> list[str]:
     """`validate` of a campaign: its samples, models, vehicle, tolerances and gate."""
     from tolerance.specs.distributions import describe
 
-    from tolerance.specs.budget import describe_budget, gated_model
+    from tolerance.specs.budget import describe_budget
+    from tolerance.specs.methods import answer_model
 
     models, gate = campaign.models, campaign.gate
     shown = "".join(f", set {path} = {value:g}" for path, value in campaign.set.items())
@@ -30,7 +31,7 @@ def campaign_lines(payload: dict, campaign) -> list[str]:
         "  tolerances:",
         *(f"    {key}: {describe(dist)}" for key, dist in campaign.tolerances.items()),
         f"  gate: passes when the upper {100 * gate.confidence:g}% bound of P(lock-in) is below {gate.max_lockin_probability:g}"
-        f" (at {gated_model(campaign)} fidelity)",
+        f" (at {answer_model(campaign)} fidelity)",
         *([f"  the gate cannot pass: {cannot}"] if cannot else []),
     ]
 

@@ -32,6 +32,7 @@ from tolerance.campaign.widths import covers, log_density_ratio, scaled, width_v
 from tolerance.models.campaigns import check_against_vehicle
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.limits import check_memory
+from tolerance.specs.methods import IMPORTANCE
 from tolerance.specs.loading import SpecError
 from tolerance.specs.vehicle import VehicleConfig
 
@@ -120,7 +121,7 @@ def allocate(campaign: CampaignSpec, vehicle: VehicleConfig, paths: list[str], t
     if not 0 < target < 1 or not 0 < confidence < 1:
         raise SpecError(f"--target and --confidence must lie in (0, 1), got {target} and {confidence}")
     campaign = campaign.model_copy(update={"gate": campaign.gate.model_copy(update={"confidence": confidence})})
-    check_memory(campaign.model_copy(update={"method": "importance"}), vehicle)
+    check_memory(campaign.model_copy(update={"method": IMPORTANCE}), vehicle)  # its runs are importance sampling's
     history, runs = [], 0
 
     def run(s: float, what: str):

@@ -36,6 +36,7 @@ from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.physics.classify import PERSISTENT_LOCKIN
 from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import method_of
 from tolerance.specs.vehicle import VehicleConfig
 
 OBJECTIVES = ("p_bad", "p_lockin")
@@ -165,7 +166,7 @@ def run_study(campaign: CampaignSpec, vehicle: VehicleConfig, variables: list[Va
     point's campaign is run by `run(campaign, vehicle, run_dir)` -> manifest."""
     if objective not in OBJECTIVES:
         raise SpecError(f"--objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    if campaign.method == "importance":
+    if not method_of(campaign).chunked:
         raise SpecError("tolerance design compares plain Monte Carlo samples point by point (common random numbers); "
                         "run it with method: monte_carlo (--set method=monte_carlo)")
     if refine and len(variables) != 1:

@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
 
-from tolerance.specs.campaign import METHODS
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import METHODS, as_method
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -44,6 +44,8 @@ class ProbabilityResult:
     rows : its rows of lockin.parquet (a run's; None when read back from a finished run).
     manifest : its blocks of manifest.json (lockin, truth_lockin, ..., files), from a run.
     warnings, detail : the gate's notes beside the verdict, and after a FAIL line (read's).
+    basis : what the estimate rests on, in the gate's line ("" for the wording of its fidelity:
+        truth runs over screened vehicles, or locked-in vehicles of those screened).
     """
 
     method: str
@@ -58,16 +60,19 @@ class ProbabilityResult:
     manifest: dict = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
     detail: str = ""
+    basis: str = ""
 
 
 class Design(Protocol):
-    """What the tool needs of an estimator.
+    """What the tool needs of an estimator: its facts (tolerance.specs.methods.Method, which a
+    built-in design subclasses; a design may leave out those whose defaults fit it) and its runs.
 
     name : the campaign's `method`, and lockin.method of its runs.
     sampled_model(campaign) : the model whose runs it makes first (the screen, or importance
         sampling's model): warmed up before a run, calibrated by --dry-run.
     truth_model(campaign) : the model it runs after it on some of the samples, or None.
     chunked : it draws the campaign's `samples` in chunks (the plan shows them; --resume reuses them).
+    weighted, batch_runs(campaign), held_runs(campaign) : optional facts (Method's).
     plan_line(plan) : the dry run's line saying what it runs (plan: tolerance.campaign.plan.run_plan's).
     estimate(campaign, vehicle, todo, truth_runs, calibration) : estimated seconds by phase of a
         run whose chunks `todo` are left, from this machine's timings (plan.Calibration).
@@ -117,7 +122,7 @@ def design_names() -> list[str]:
 def register_design(design: Design) -> None:
     """Add (or replace) a design at run time under design.name; campaigns accept `method: <name>`."""
     _added[design.name] = design
-    METHODS[design.name] = getattr(design, "description", design.name)
+    METHODS[design.name] = as_method(design)
 
 
 def unregister_design(name: str) -> None:

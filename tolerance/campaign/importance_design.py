@@ -16,23 +16,16 @@ from tolerance.campaign.designs import ProbabilityResult, bound_from
 from tolerance.campaign.weighted import weighted_bounds
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import IMPORTANCE, ImportanceMethod
 from tolerance.specs.vehicle import VehicleConfig
 
-NAME = "importance"
+NAME = IMPORTANCE
 
 
-class Importance:
-    """The design `importance` (tolerance.campaign.designs.Design)."""
+class Importance(ImportanceMethod):
+    """The design `importance` (tolerance.campaign.designs.Design), its facts ImportanceMethod's."""
 
     name = NAME
-    description = "adaptive importance sampling of lock-in"
-    chunked = False
-
-    def sampled_model(self, campaign: CampaignSpec) -> str:
-        return campaign.importance_model
-
-    def truth_model(self, campaign: CampaignSpec) -> None:
-        return None  # importance.model: truth samples the truth itself
 
     def plan_line(self, plan: dict) -> str:
         return f"  method importance: adaptive importance sampling of {plan['sampled_model']}"
@@ -40,9 +33,9 @@ class Importance:
     def estimate(self, campaign: CampaignSpec, vehicle: VehicleConfig, todo: list[tuple[int, int]], truth_runs: int,
                  calibration) -> dict[str, float]:  # fmt: skip
         """Every level's runs and the final ones at most, a call of the model per level."""
-        spec = campaign.importance
-        runs = spec.runs_per_level * spec.max_levels + spec.final_runs  # at most
-        return {"importance sampling (at most)": calibration.model_runs(self.sampled_model(campaign), runs, spec.max_levels + 1)}
+        runs = self.held_runs(campaign)  # at most
+        return {"importance sampling (at most)": calibration.model_runs(self.sampled_model(campaign), runs,
+                                                                         campaign.importance.max_levels + 1)}  # fmt: skip
 
     def run(self, campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, manifest: dict, how) -> ProbabilityResult:
         from tolerance.campaign.importance_run import run  # the run's machinery: not the gate's to import
@@ -77,8 +70,9 @@ def _estimate(tables: pd.DataFrame, lock: dict, confidence: float, path: Path) -
     gated = _importance(tables, lock.get("model"), confidence, path)
     bound = bound_from(lambda at: _importance(tables, lock.get("model"), at, path), confidence, gated)
 
+    basis = f"{gated['runs']:,} importance-sampled {gated['model']} runs of the final stage, method {gated['method']}"
     return ProbabilityResult(gated["method"], gated["model"], lock.get("fidelity"), gated["runs"], gated["n_lockin"],
-                             gated["p_lockin"], gated["runs"], bound)  # fmt: skip
+                             gated["p_lockin"], gated["runs"], bound, basis=basis)  # fmt: skip
 
 
 def _importance(tables: pd.DataFrame, model: str, confidence: float, path: Path) -> dict:

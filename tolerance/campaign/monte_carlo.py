@@ -21,24 +21,17 @@ from tolerance.campaign.tables import clopper_pearson
 from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import MONTE_CARLO, Method
 from tolerance.specs.vehicle import VehicleConfig
 
-NAME = "monte_carlo"
+NAME = MONTE_CARLO
 SCREEN_METHOD = "clopper-pearson"  # the screen's bounds, exact over every vehicle
 
 
-class MonteCarlo:
-    """The design `monte_carlo` (tolerance.campaign.designs.Design)."""
+class MonteCarlo(Method):
+    """The design `monte_carlo` (tolerance.campaign.designs.Design), its facts Method's defaults."""
 
     name = NAME
-    description = "`samples` plain draws"
-    chunked = True
-
-    def sampled_model(self, campaign: CampaignSpec) -> str:
-        return campaign.models.screen
-
-    def truth_model(self, campaign: CampaignSpec) -> str | None:
-        return campaign.models.truth_model
 
     def plan_line(self, plan: dict) -> str:
         return f"  screen {plan['screen']} on every sample; " + (

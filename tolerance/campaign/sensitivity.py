@@ -41,6 +41,7 @@ from tolerance.models.represented import check_flies
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.limits import check_runs_memory
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import method_of
 from tolerance.specs.vehicle import VehicleConfig
 
 DEFAULT_BASE_SAMPLES = 32768  # N: N (G + 2) model runs
@@ -112,7 +113,7 @@ def sensitivity(campaign: CampaignSpec, vehicle: VehicleConfig, base_samples: in
                          "first_order_conf": float(found["S1_conf"][i]), "total": float(found["ST"][i]),
                          "total_conf": float(found["ST_conf"][i])})  # fmt: skip
     runs = len(frame)
-    if campaign.method == "importance":
+    if method_of(campaign).weighted:
         result = importance_lockin(campaign, vehicle, model)
         nominal = result.samples[result.samples["stage"] == "final"].reset_index(drop=True)
         weights, source, runs = nominal["weight"].to_numpy(), "reweighted importance-sampling run", runs + result.runs
@@ -127,8 +128,8 @@ def sensitivity(campaign: CampaignSpec, vehicle: VehicleConfig, base_samples: in
 
 def _halved(campaign: CampaignSpec, vehicle: VehicleConfig, model: str, nominal: pd.DataFrame, weights: np.ndarray,
             confidence: float) -> pd.DataFrame:  # fmt: skip
-    importance = campaign.method == "importance"
-    defensive = campaign.importance.defensive if importance else 1.0
+    weighted = method_of(campaign).weighted
+    defensive = campaign.importance.defensive if weighted else 1.0
     rows = []
     for key, dist in campaign.tolerances.items():
         row = {"tolerance": f"{PREFIX}{key}", "runs": 0}
@@ -138,7 +139,7 @@ def _halved(campaign: CampaignSpec, vehicle: VehicleConfig, model: str, nominal:
         half = scaled(campaign, [f"{PREFIX}{key}"], HALF)
         e = estimate(weights * np.exp(log_density_ratio(campaign, half, nominal)), nominal["event"], confidence, defensive)
         how = "reweighted"
-        if importance and e.ess_events < HALVED_MIN_ESS:
+        if weighted and e.ess_events < HALVED_MIN_ESS:
             direct = importance_lockin(half, vehicle, model)
             e, how, row["runs"] = direct.estimate, "direct importance-sampling run", direct.runs
         rows.append(row | {"p_if_halved": e.p, "ci_low": e.ci_low, "ci_high": e.ci_high, "ess_events": e.ess_events, "how": how})

@@ -26,6 +26,7 @@ from types import SimpleNamespace
 
 from tolerance.models.declared import DECLARED, EVERY_FIELD, VEHICLE_GROUPS
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import answer_model, method_of
 from tolerance.specs.vehicle import VehicleConfig, field_info, numeric_fields
 
 # A field whose default (None) means "equal to another field": non-default only when it differs.
@@ -128,14 +129,6 @@ def _blind(model, touched: Mapping[str, tuple[str, bool]]) -> list[tuple[str, st
             if not represents(model, path) and (sampled or not settles(model, path))]  # fmt: skip
 
 
-def answer_model(campaign) -> str:
-    """The model whose probability is the campaign's answer: importance sampling's model, else
-    the truth (when it runs), else the screen."""
-    if campaign.method == "importance":
-        return campaign.importance_model
-    return campaign.models.truth_model or campaign.models.screen
-
-
 def check_flies(campaign, vehicle: VehicleConfig, name: str, role: str) -> None:
     """SpecError naming the first field the campaign touches (touched_fields) that model `name`
     would leave out, and the models that represent it; `role` says what the model's figures are
@@ -157,7 +150,8 @@ def check_campaign(campaign, vehicle: VehicleConfig) -> None:
 def blind_screen(campaign, vehicle: VehicleConfig) -> tuple[str, ...]:
     """The touched fields the screen leaves out while another model gives the answer (empty
     when the screen gives it: check_campaign refuses those)."""
-    if campaign.method == "importance" or answer_model(campaign) == campaign.models.screen:
-        return ()  # importance sampling runs its one model
+    method = method_of(campaign)
+    if method.sampled_model(campaign) != campaign.models.screen or answer_model(campaign) == campaign.models.screen:
+        return ()  # the screen is not run (importance sampling of the truth), or gives the answer
     screen = declaration(campaign.models.screen, campaign.models.external)
     return tuple(path for path, _ in _blind(screen, touched_fields(campaign, vehicle)))

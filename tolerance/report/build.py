@@ -26,7 +26,7 @@ from tolerance.physics.offset_frame import rotate_to_offset_frame
 from tolerance.report import figures
 from tolerance.report.fidelity import headline, labels, strata_rows, truth_agreement, truth_sections
 from tolerance.report.publish import check_target, png_bytes, publish
-from tolerance.report.run_data import RunData, is_importance, load_run
+from tolerance.report.run_data import RunData, is_weighted, load_run
 from tolerance.report.rows import LOAD_FACTOR, amount, limit_name, tolerance_rows
 from tolerance.report.style import label, pct, pct_range, quantity, smallest_text_pt
 
@@ -192,7 +192,7 @@ def build_report(run_dir: Path, out: Path | None = None) -> dict:
     """Write the report of run_dir into `out` (default RUN_DIR/report); returns what was written."""
     started = time.perf_counter()
     checked = integrity.checked_run(Path(run_dir))
-    if is_importance(checked.manifest):  # imported here: the weighted report builds on this module's rows
+    if is_weighted(checked.manifest):  # imported here: the weighted report builds on this module's rows
         from tolerance.report.weighted import build_weighted_report
 
         return build_weighted_report(Path(run_dir), checked, out)

@@ -16,6 +16,7 @@ from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.gate import Verdict, evaluate
 from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import METHODS
 from tolerance.specs.vehicle import VehicleConfig
 
 OUTCOMES = (SAMPLE_ID, "roll_class", "delta_p_max_q_rad_s", "max_load_factor_g")
@@ -69,13 +70,14 @@ def _read(run_dir: Path, manifest: dict, name: str, columns: list[str] | None) -
     return integrity.read_table(run_dir, manifest, name, columns)
 
 
-def is_importance(manifest: dict) -> bool:
-    """Whether the run is importance-sampled (`method: importance`)."""
-    return (manifest.get("lockin") or {}).get("method") == "importance"
+def is_weighted(manifest: dict) -> bool:
+    """Whether the run's samples carry importance weights (its method's `weighted`: importance sampling)."""
+    method = METHODS.get((manifest.get("lockin") or {}).get("method"))
+    return method is not None and method.weighted
 
 
 def load_run(run_dir: Path, checked: integrity.CheckedRun | None = None) -> RunData:
-    """The run in run_dir (plain Monte Carlo: an importance-sampled run is tolerance.report.weighted's);
+    """The run in run_dir (plain draws: a run of weighted samples is tolerance.report.weighted's);
     `checked`: integrity.checked_run's answer when already had."""
     run_dir = Path(run_dir)
     checked = checked or integrity.checked_run(run_dir)  # complete, every file as the run wrote it, lockin.parquet consistent

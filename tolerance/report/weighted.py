@@ -308,7 +308,7 @@ def build_weighted_report(run_dir: Path, checked: CheckedRun, out: Path | None =
         settings=settings, tolerances=tolerance_rows(run), limits=limits, checks=check_rows(run), fields=fields, proposal=proposal,
         levels=level_rows(run), version=__version__)  # fmt: skip
     files["index.html"] = page.encode()
-    record = {"tool": "tolerance", "kind": "campaign report", "method": "importance", "version": __version__,
+    record = {"tool": "tolerance", "kind": "campaign report", "method": run.lock["method"], "version": __version__,
               "run_dir": str(run.run_dir), "campaign": run.campaign.name, "config_hash": run.manifest["config_hash"],
               "model": run.lock["model"], "runs": int(run.lock["model_runs"]), "final_runs": int(run.lock["n"]),
               "files": sorted(files), "smallest_text_pt": text_pt,

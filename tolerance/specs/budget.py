@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 
+from tolerance.specs.methods import method_of
+
 AUTO = "auto"
 PASS_SHARE = 0.5  # of the upper error, spent at the first look that could pass (chosen by measurement: docs)
 
@@ -26,10 +28,10 @@ def budget_note(campaign) -> tuple[int, str | None]:
     """(the fewest truth runs that could show P < threshold at the gate's confidence, a sentence
     when the campaign's truth budget cannot, else None) for validate, --dry-run and run; with
     truth_samples: auto the fewest runs of its first passing look; (0, None) without truth runs
-    (no truth model, or method: importance)."""
+    (no truth model, or a method that runs none: importance sampling)."""
     models, gate = campaign.models, campaign.gate
-    truth, threshold, confidence = models.truth_model, gate.max_lockin_probability, gate.confidence
-    if truth is None or campaign.method == "importance":
+    truth, threshold, confidence = method_of(campaign).truth_model(campaign), gate.max_lockin_probability, gate.confidence
+    if truth is None:
         return 0, None
     if models.auto:
         return fewest_auto_runs(threshold, confidence), None
@@ -39,13 +41,6 @@ def budget_note(campaign) -> tuple[int, str | None]:
     return need, (f"{models.truth_samples:,} {truth} runs cannot show P < {threshold:g} at {100 * confidence:g}%: that takes at "
                   f"least {need:,} runs with none locked in, ln(1 - C) / ln(1 - P) (more when the budget is split across strata); "
                   f"set models.truth_samples: auto (at most max_truth_samples, now {models.max_truth_samples:,}) or at least {need:,}")
-
-
-def gated_model(campaign) -> str:
-    """The model whose probability the campaign's gate reads."""
-    if campaign.method == "importance":
-        return campaign.importance_model
-    return campaign.models.truth_model or campaign.models.screen
 
 
 def describe_budget(models) -> str:

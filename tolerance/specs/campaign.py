@@ -19,6 +19,7 @@ from pydantic import Field, ValidationInfo, field_validator, model_validator
 from tolerance.specs.distributions import Fixed, LogNormal, Normal, Rayleigh, ScalarDist, TruncNormal, Uniform
 from tolerance.specs.tolerances import Polar, Tolerance, holds_distributions
 from tolerance.specs.external import EXTERNAL_MODEL, ExternalModelSpec
+from tolerance.specs.methods import METHODS, MONTE_CARLO, method_of
 from tolerance.specs.vehicle import Name, Spec
 
 __all__ = [
@@ -34,8 +35,6 @@ MAX_SOBOL_SAMPLES = 2**30  # scipy's Sobol with its default 30 bits
 # Largest asymmetry of a "symmetric" correlation matrix written by hand (rounding only).
 SYMMETRY_TOLERANCE = 1e-12
 
-# The estimators a campaign's `method` names (tolerance.campaign.designs registers more).
-METHODS = {"monte_carlo": "`samples` plain draws", "importance": "adaptive importance sampling of lock-in"}
 # Numeric per-vehicle figures of the outcome table (tolerance.models.outcome) that a limit can bound.
 LIMITABLE = ("max_load_factor_g", "delta_p_max_q_rad_s", "p_max_q_rad_s", "ratio_max_q", "dwell_s")
 DOTTED_PATH = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*")
@@ -221,7 +220,7 @@ class CampaignSpec(Spec):
     correlation: Correlation | None = None
     models: Models = Field(default_factory=Models)
     method: str = Field(
-        "monte_carlo", description="; ".join(f"{name}: {text}" for name, text in METHODS.items()),
+        MONTE_CARLO, description="; ".join(f"{name}: {m.description}" for name, m in METHODS.items()),
         json_schema_extra=lambda schema: schema.update(enum=list(METHODS)),
     )
     importance: Importance = Field(default_factory=Importance)
@@ -306,7 +305,7 @@ class CampaignSpec(Spec):
         """truth_samples: auto whose cap (or samples) is below the fewest runs that could pass."""
         from tolerance.specs.budget import fewest_auto_runs
 
-        if not self.models.auto or self.method == "importance":  # importance sampling makes no truth runs
+        if not self.models.auto or method_of(self).truth_model(self) is None:  # importance sampling makes no truth runs
             return self
         need, cap = fewest_auto_runs(self.gate.max_lockin_probability, self.gate.confidence), min(self.models.max_truth_samples, self.samples)
         if cap < need:  # short: error messages are cut at 120 characters

@@ -29,6 +29,7 @@ import os
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.fields import MAX_TRAJECTORIES, shares_trajectory
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import method_of
 from tolerance.specs.vehicle import VehicleConfig
 
 GIB = 2.0**30
@@ -77,9 +78,8 @@ def memory_estimate(
     `truth`, `aggregation`, and `peak` (the largest), with the numbers they come from.
     top_altitude_ft : the highest entry altitude a vehicle can have (default: the vehicle's)."""
     samples_per_trajectory, trajectory = _trajectory_bytes(vehicle, top_altitude_ft)
-    held = held_runs(campaign)
-    # importance sampling runs a level (or a piece of the final runs) at once, in one process
-    chunk = campaign.importance.runs_per_level if campaign.method == "importance" else min(campaign.chunk_size, campaign.samples)
+    held = method_of(campaign).held_runs(campaign)
+    chunk = method_of(campaign).batch_runs(campaign)
     per_vehicle_trajectory = not shares_trajectory(campaign.perturbed_fields)
     trajectories = 1
     if per_vehicle_trajectory:
@@ -97,14 +97,6 @@ def memory_estimate(
     return {**phases, "peak": max(phases.values()), "samples_per_trajectory": samples_per_trajectory,
             "trajectories_per_worker": trajectories,
             "top_altitude_ft": vehicle.entry.altitude_ft if top_altitude_ft is None else top_altitude_ft}  # fmt: skip
-
-
-def held_runs(campaign: CampaignSpec) -> int:
-    """The runs whose rows the run holds at once at the end: every sample, or with importance
-    sampling every level's runs and the final ones."""
-    if campaign.method != "importance":
-        return campaign.samples
-    return campaign.importance.runs_per_level * campaign.importance.max_levels + campaign.importance.final_runs
 
 
 def check_runs_memory(what: str, runs: int, columns: int, hint: str, *, limit: float | None = None) -> None:
@@ -137,7 +129,7 @@ def check_memory(
         "max_time_s, a lower entry.altitude_ft, fewer --jobs or a smaller chunk_size",
         "truth": f"the {campaign.models.truth} truth runs, pieces of up to {TRUTH_PIECE} vehicles each with its own "
         f"trajectory of {need['samples_per_trajectory']:,.0f} samples: use a larger numerics.roll_step_s or fewer --jobs",
-        "aggregation": f"the sample table of {held_runs(campaign):,} vehicles and the probability tables' cells, held in "
+        "aggregation": f"the sample table of {method_of(campaign).held_runs(campaign):,} vehicles and the probability tables' cells, held in "
         "memory to aggregate them: use fewer samples (importance: fewer runs_per_level, max_levels or final_runs) or fewer table bins",
     }[phase]
     raise _too_big("the campaign", need["peak"], limit, why)
