@@ -21,6 +21,7 @@ from tolerance.campaign.allocation import allocate, crossing
 from tolerance.campaign.runner import run_campaign
 from tolerance.campaign.widths import scaled, width_values
 from tolerance.gate import evaluate
+from tolerance.models.campaigns import check_against_vehicle
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.methods import MONTE_CARLO
 from tolerance.specs.vehicle import VehicleConfig
@@ -40,6 +41,7 @@ def truth_run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, job
     same campaign) and gate it: the verdict's payload, with the run directory and truth runs."""
     data = campaign.model_dump()
     at = CampaignSpec.model_validate({**data, "method": MONTE_CARLO, "models": {**data["models"], "truth_samples": "auto"}})
+    check_against_vehicle(at, vehicle)  # its answer is the truth's: fields the truth must represent
     manifest = run_campaign(at, vehicle, run_dir, jobs=jobs, resume=True, progress=False)
     verdict = evaluate(run_dir)
     seconds = (manifest.get("timings_s") or {}).get("total_s") if not manifest.get("nothing_to_do") else 0.0

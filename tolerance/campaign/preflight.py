@@ -15,7 +15,6 @@ from tolerance.campaign.phases import compiled_count
 from tolerance.campaign.workers import end_with_parent
 from tolerance.models import compiles_alone, get_model, own_workers
 from tolerance.models.batch import make_batch, shared_flight
-from tolerance.models.campaigns import check_against_vehicle
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.limits import check_memory
 from tolerance.specs.loading import SpecError
@@ -66,8 +65,9 @@ def check_dir(run_dir: Path, campaign: CampaignSpec, vehicle: VehicleConfig, dig
 
 def preflight(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, jobs: int, resume: bool) -> tuple[str, dict | None]:
     """Every check of a run that needs no model (reads only, writes nothing): (config hash, the
-    manifest of the run in run_dir when --resume finds it complete, else None)."""
-    check_against_vehicle(campaign, vehicle)
+    manifest of the run in run_dir when --resume finds it complete, else None). The campaign
+    and vehicle are checked against each other already, once, where they were built
+    (tolerance.models.campaigns.check_against_vehicle)."""
     if jobs < 1:
         raise SpecError(f"--jobs must be at least 1, got {jobs}")
     digest = store.config_hash(campaign, vehicle)

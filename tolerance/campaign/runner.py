@@ -95,7 +95,8 @@ def run_campaign(
     """Run (or finish, with resume) the campaign into run_dir, holding its lock; returns the
     manifest. chunks/ is removed once the manifest says complete, unless keep_chunks. With
     resume, a complete run is left as it is (no file touched) and its manifest returned with
-    `nothing_to_do` True. Phases are shown on stderr when `progress` (default: a terminal)."""
+    `nothing_to_do` True. Phases are shown on stderr when `progress` (default: a terminal).
+    The campaign and vehicle are load_campaign's (checked against each other there, once)."""
     started = time.perf_counter()
     run_dir = Path(run_dir)
     check_scheduler(backend, scheduler)

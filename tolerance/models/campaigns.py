@@ -14,7 +14,7 @@ from tolerance.models.represented import check_campaign
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.campaign_file import read_campaign, with_set
 from tolerance.specs.loading import Overrides, SpecError, did_you_mean, read_yaml
-from tolerance.specs.support import field_notes, inertia_notes, warn_crossings
+from tolerance.specs.support import check_set, field_notes, inertia_notes, warn_crossings
 from tolerance.specs.vehicle import VehicleConfig
 
 
@@ -31,7 +31,8 @@ def load_campaign(path: str | Path, overrides: Overrides | None = ()) -> tuple[C
     Returns
     -------
     (campaign, vehicle) : the vehicle with the campaign's `set` applied, checked against the
-        campaign by `check_against_vehicle`. Raises SpecError naming the field otherwise.
+        campaign by `check_against_vehicle` (here, once: a run does not check them again).
+        Raises SpecError naming the field otherwise.
     """
     return resolve_campaign(read_yaml(path), Path(path), overrides)
 
@@ -40,15 +41,20 @@ def resolve_campaign(data: dict[str, Any], path: Path, overrides: Overrides | No
     """load_campaign of a campaign's contents `data` (not changed) as if read from `path`: its
     `vehicle` and models.external's folder are relative to path's folder, and messages name it."""
     campaign, base, vehicle_path = read_campaign(data, path, overrides)
-    check_against_vehicle(campaign, base)
-    return campaign, with_set(campaign, base, vehicle_path)
+    check_set(campaign, base)
+    vehicle = with_set(campaign, base, vehicle_path)
+    check_against_vehicle(campaign, vehicle)
+    return campaign, vehicle
 
 
 def check_against_vehicle(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
-    """Raise SpecError naming the campaign path when a model is not registered, a `set` or
-    tolerance path is not a per-vehicle numeric field of `vehicle` (tolerance.specs.support), or
-    one the answer's model does not represent (tolerance.models.represented.check_campaign); a
-    tolerance that can cross its field's constraint with a negligible probability is a warning."""
+    """Raise SpecError naming the campaign path when a model is not registered, a tolerance path
+    is not a per-vehicle numeric field of `vehicle` (the campaign's `set` applied to it;
+    tolerance.specs.support), or one the answer's model does not represent
+    (tolerance.models.represented.check_campaign); a tolerance that can cross its field's
+    constraint with a negligible probability is a warning. Done once for each campaign built:
+    by load_campaign, or by whatever builds one (a design point, a scaled allocation, a
+    confirmation); the run trusts it (tolerance.campaign.preflight)."""
     _check_models(campaign)
     notes = field_notes(campaign, vehicle)
     check_campaign(campaign, vehicle)  # no field its answer's model would leave out

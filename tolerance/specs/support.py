@@ -19,21 +19,31 @@ from tolerance.specs.loading import SpecError, did_you_mean
 from tolerance.specs.vehicle import VehicleConfig, field_limits, numeric_fields
 
 
+def _missing(where: str, path: str, vehicle: VehicleConfig, fields: dict) -> SpecError:
+    hint = did_you_mean(path, list(fields))
+    return SpecError(f"`{where}`: `{path}` is not a numeric field of vehicle {vehicle.name!r}{hint}")
+
+
+def check_set(campaign: CampaignSpec, vehicle: VehicleConfig) -> None:
+    """SpecError naming the path when a `set` path is not a numeric field of `vehicle` (before
+    the `set` is applied to it)."""
+    fields = numeric_fields(vehicle)
+    for path in campaign.set:
+        if path not in fields:
+            raise _missing(f"set.{path}", path, vehicle, fields)
+
+
 def field_notes(campaign: CampaignSpec, vehicle: VehicleConfig) -> list[str]:
-    """SpecError naming the campaign path when a `set` or tolerance path is not a numeric field
-    of `vehicle` or is a field that takes no per-vehicle value, or a tolerance crosses its
+    """SpecError naming the campaign path when a tolerance path is not a numeric field of
+    `vehicle` or is a field that takes no per-vehicle value, or a tolerance crosses its
     field's constraint too often; else the notes of the crossings that are stated
     (`warn_crossings`). Table and correlation paths refer to tolerances (checked by
-    CampaignSpec), so they are covered by the tolerance check."""
+    CampaignSpec), so they are covered by the tolerance check; `set` paths are check_set's."""
     fields = numeric_fields(vehicle)
 
     def missing(where: str, path: str) -> SpecError:
-        hint = did_you_mean(path, list(fields))
-        return SpecError(f"`{where}`: `{path}` is not a numeric field of vehicle {vehicle.name!r}{hint}")
+        return _missing(where, path, vehicle, fields)
 
-    for path in campaign.set:
-        if path not in fields:
-            raise missing(f"set.{path}", path)
     notes = []
     for key, dist in campaign.tolerances.items():
         for field, values in dist.field_distributions(key):
