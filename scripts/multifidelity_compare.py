@@ -27,7 +27,8 @@ from scipy import stats
 from tolerance.campaign import multifidelity as mf
 from tolerance.campaign.tables import clopper_pearson
 from tolerance.campaign.store import run_inputs
-from tolerance.campaign.truth import STRATA_TABLE, plan
+from tolerance.campaign.lockin_table import STRATA as STRATA_TABLE
+from tolerance.campaign.truth import plan
 
 
 def load(mf_run: Path, brute_run: Path):

@@ -5,7 +5,8 @@ import pandas as pd
 import pytest
 
 from tolerance.campaign import multifidelity as mf
-from tolerance.campaign.truth import STRATA_TABLE, agreement, compare, plan, truth_tables
+from tolerance.campaign.lockin_table import STRATA as STRATA_TABLE
+from tolerance.campaign.truth import agreement, compare, plan, truth_tables
 from tolerance.physics.classify import CLASSES
 from tolerance.specs.campaign import CampaignSpec
 

@@ -28,11 +28,11 @@ import numpy as np
 import pandas as pd
 
 from tolerance.campaign import sequential as seq
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import store
 from tolerance.campaign.integrity import read_table
 from tolerance.campaign.design import Variable, check_range, grid, nominal_values, paired_difference, point_spec
 from tolerance.campaign.tables import clopper_pearson, outcome_events
-from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.physics.classify import PERSISTENT_LOCKIN
 from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 from tolerance.specs.loading import SpecError
@@ -120,7 +120,7 @@ def _truth_figures(run_dir: Path, manifest: dict, campaign: CampaignSpec, model:
     """Each event at the truth's fidelity, from the point's strata and truth runs (files verified
     against the point's manifest)."""
     tables = read_table(run_dir, manifest, store.LOCKIN)
-    strata = tables[(tables["table"] == STRATA_TABLE) & (tables["model"] == model)].sort_values("bin")
+    strata = lt.select(tables, lt.STRATA, model).sort_values("bin")
     truth = read_table(run_dir, manifest, store.TRUTH)
     events = _events(truth, campaign, prefix=f"{model}_")
     stratum = truth["stratum"].to_numpy()

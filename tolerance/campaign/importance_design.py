@@ -11,6 +11,7 @@ from pathlib import Path
 import pandas as pd
 
 from tolerance.campaign import integrity, store
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import multifidelity as mf
 from tolerance.campaign.designs import ProbabilityResult, bound_from
 from tolerance.campaign.weighted import weighted_bounds
@@ -78,10 +79,8 @@ def _estimate(tables: pd.DataFrame, lock: dict, confidence: float, path: Path) -
 def _importance(tables: pd.DataFrame, model: str, confidence: float, path: Path) -> dict:
     """The weighted estimate of an importance-sampled run (tolerance.campaign.weighted), its
     bound recomputed at `confidence` from lockin.parquet's overall row."""
-    columns = ["variance", "defensive"]
-    if not set(columns) <= set(tables.columns):
-        raise SpecError(f"{path} lacks the importance-sampling columns {columns}: it was made by another version of tolerance")
-    rows = tables[(tables["table"] == "overall") & (tables["model"] == model)]
+    lt.check_file(tables, path, ("variance", "defensive"), "importance-sampling ")
+    rows = lt.select(tables, lt.OVERALL, model)
     if len(rows) != 1 or int(rows["n"].iloc[0]) < 1:
         raise SpecError(f"{path} has no usable overall row of the importance-sampled {model!r} (one row, n >= 1)")
     row = rows.iloc[0]

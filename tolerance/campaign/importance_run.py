@@ -10,9 +10,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import store
 from tolerance.campaign.rare_event import importance_lockin
 from tolerance.campaign.runner import Execution, invocation
+from tolerance.campaign.weighted import Estimate
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.vehicle import VehicleConfig
 
@@ -32,10 +34,6 @@ def run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, how: Exec
     e = result.estimate
     with how.phases.phase("writing_s", "writing"):
         store.write_parquet(result.samples, run_dir / store.SAMPLES)
-        overall = {"table": "overall", "bin": 0, "model": model, "method": method, "n": e.n, "truth_runs": 0,
-                   **{k: getattr(e, k) for k in ("n_events", "p", "ci_low", "ci_high", "cv", "variance", "ess_events")},
-                   "defensive": campaign.importance.defensive}  # fmt: skip
-        overall |= {"n_lockin": overall.pop("n_events"), "p_lockin": overall.pop("p")}
         store.write_json({"proposal": result.proposal.as_dict(), "levels": result.levels.to_dict(orient="records"),
                           "diagnostics": result.diagnostics.as_dict()}, run_dir / store.PROPOSAL)  # fmt: skip
     fidelity = "truth" if model == campaign.models.truth else "screen"
@@ -52,4 +50,14 @@ def run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, how: Exec
         **invocation(how, {"sampling_s": 0.0, "physics_s": seconds["physics_s"], "writing_s": seconds["writing_s"],
                             "truth_s": 0.0}, result.runs, seconds["physics_s"]),  # fmt: skip
     )
-    return pd.DataFrame([overall]), block
+    return importance_row(model, method, e, campaign.importance.defensive), block
+
+
+def importance_row(model: str, method: str, e: Estimate, defensive: float) -> pd.DataFrame:
+    """lockin.parquet of an importance-sampled run: the weighted estimate `e` of `model`'s
+    lock-in as its one overall row (lockin_table's kind importance)."""
+    overall = {"table": lt.OVERALL, "bin": 0, "model": model, "method": method, "n": e.n, "truth_runs": 0,
+               **{k: getattr(e, k) for k in ("n_events", "p", "ci_low", "ci_high", "cv", "variance", "ess_events")},
+               "defensive": defensive}  # fmt: skip
+    overall |= {"n_lockin": overall.pop("n_events"), "p_lockin": overall.pop("p")}
+    return lt.rows("importance", pd.DataFrame([overall]))

@@ -26,15 +26,14 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import store
 from tolerance.campaign.designs import design_of
-from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.loading import SpecError
 
 DIGESTS = "file_digests"  # manifest key: {file name: {"sha256": hex, "bytes": size}}
 BLOCK = 1 << 20  # bytes read at a time when hashing
-FIGURES = ("n", "n_lockin", "p_lockin", "ci_low", "ci_high")  # of every row of lockin.parquet
 
 
 def file_digest(path: Path) -> dict:
@@ -179,19 +178,17 @@ def _check_blocks(manifest: dict, campaign: CampaignSpec, where: Path) -> None:
 def _check_tables(tables: pd.DataFrame, manifest: dict, campaign: CampaignSpec, path: Path) -> None:
     """Every row's counts and bounds in range; the screen's overall n the samples; the truth's
     strata sizes summing to the samples and its runs to truth_lockin.runs."""
-    missing = [c for c in ("table", "model", "truth_runs", *FIGURES) if c not in tables.columns]
-    if missing:
-        raise SpecError(f"{path} lacks the columns {missing}: it was made by another version of tolerance")
+    lt.check_file(tables, path)
     check_bounds(tables, path)
     if not design_of(campaign).chunked:  # no screen over the samples (importance sampling)
         return
-    screen = tables[(tables["table"] == "overall") & (tables["model"] == campaign.models.screen)]
+    screen = lt.select(tables, lt.OVERALL, campaign.models.screen)
     if len(screen) != 1 or int(screen["n"].iloc[0]) != campaign.samples:
         raise SpecError(f"{path}: the screen's overall row does not count the campaign's {campaign.samples:,} samples; it is not this run's")
     truth = manifest.get("truth_lockin")
     if not truth:
         return
-    strata = tables[(tables["table"] == STRATA_TABLE) & (tables["model"] == truth["model"])]
+    strata = lt.select(tables, lt.STRATA, truth["model"])
     if int(strata["n"].sum()) != campaign.samples or int(strata["truth_runs"].sum()) != truth["runs"]:
         raise SpecError(
             f"{path}: the strata of {truth['model']!r} hold {int(strata['n'].sum()):,} samples and {int(strata['truth_runs'].sum()):,} "
@@ -211,7 +208,7 @@ def check_bounds(rows: pd.DataFrame | dict, path: Path) -> None:
         ok &= (n >= 1) & (k >= 0) & (k <= n)
     if not ok.all():
         i = int(np.flatnonzero(~ok)[0])
-        shown = ", ".join(f"{c} = {_number(frame[c].iloc[i])}" for c in FIGURES if c in frame)
+        shown = ", ".join(f"{c} = {_number(frame[c].iloc[i])}" for c in lt.FIGURES if c in frame)
         raise SpecError(f"{path}: a row breaks 0 <= ci_low <= p <= ci_high <= 1 or 0 <= n_lockin <= n ({shown}); it is damaged")
 
 

@@ -14,11 +14,11 @@ import numpy as np
 import pandas as pd
 
 from tolerance.campaign import integrity, store
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import multifidelity as mf
 from tolerance.campaign import sequential as seq
 from tolerance.campaign.designs import ProbabilityResult, bound_from, figure
 from tolerance.campaign.tables import clopper_pearson
-from tolerance.campaign.truth import STRATA_TABLE
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.loading import SpecError
 from tolerance.specs.methods import MONTE_CARLO, Method
@@ -94,7 +94,7 @@ def _estimate(tables: pd.DataFrame, manifest: dict, screen: str, fidelity: str |
 
 
 def _screen(tables: pd.DataFrame, screen: str, confidence: float, path: Path) -> dict:
-    rows = tables[(tables["table"] == "overall") & (tables["model"] == screen)]
+    rows = lt.select(tables, lt.OVERALL, screen)
     if len(rows) != 1 or int(rows["n"].iloc[0]) < 1:
         raise SpecError(f"{path} has no usable overall row of the screen {screen!r} (one row, n >= 1)")
     n, k = int(rows["n"].iloc[0]), int(rows["n_lockin"].iloc[0])
@@ -106,7 +106,7 @@ def _screen(tables: pd.DataFrame, screen: str, confidence: float, path: Path) ->
 def _truth(tables: pd.DataFrame, model: str, confidence: float, path: Path, sequential: dict | None = None) -> dict:
     """The truth's estimate from the strata rows; with truth_samples: auto (`sequential`, the
     manifest's record) each bound at its share of the error at the look the run stopped."""
-    strata = tables[(tables["table"] == STRATA_TABLE) & (tables["model"] == model)]
+    strata = lt.select(tables, lt.STRATA, model)
     size, runs, events = (strata[c].to_numpy() for c in ("n", "truth_runs", "n_lockin"))
     if not len(strata) or (runs < 1).any() or (runs > size).any() or (events > runs).any() or (events < 0).any():
         raise SpecError(f"{path} has no usable strata of the truth {model!r} (each with 1 <= truth runs <= n)")
@@ -134,7 +134,7 @@ def _fail_detail(tables: pd.DataFrame, gated: ProbabilityResult, low: float, hig
         return f"; lower bound {figure(low, threshold)} >= {threshold:g}: decided, P is above the threshold"
     if sequential is not None:
         return f"; undecided at {gated.runs:,} runs (max_truth_samples): {figure(low, threshold)} <= P <= {figure(high, threshold)}"
-    strata = tables[(tables["table"] == STRATA_TABLE) & (tables["model"] == gated.model)]
+    strata = lt.select(tables, lt.STRATA, gated.model)
     size = strata["n"].to_numpy()
     screen = strata["screen_n_lockin"].to_numpy() if "screen_n_lockin" in strata else np.zeros(size.size)
     need = seq.fewest_stratified_runs(size, mf.screen_guess(size, screen), threshold, confidence, int(size.sum()))

@@ -15,6 +15,7 @@ import pandas as pd
 from joblib import Parallel, delayed
 from tqdm import tqdm
 
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import runner, store
 from tolerance.campaign import truth as truth_phase
 from tolerance.campaign.backends import backend_config
@@ -77,7 +78,7 @@ def run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, manifest:
     finally:
         if client is not None:
             client.close()
-    overall = tables[tables["table"] == "overall"].iloc[0]
+    overall = lt.select(tables, lt.OVERALL).iloc[0]
     chunks_s = phases.seconds["chunks_wall_s"]
     block = {
         "files": [store.SAMPLES, store.LOCKIN] + ([] if truth is None else [store.TRUTH]),
@@ -89,7 +90,7 @@ def run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, manifest:
         "chunks_computed": len(todo),
         "chunks_reused": reused,
     }  # fmt: skip
-    rows = tables if truth is None else pd.concat([tables, truth[0]], ignore_index=True)
+    rows = lt.stack([tables] + ([] if truth is None else [truth[0]]))
     return rows, block
 
 

@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from tolerance.campaign import lockin_table as lt
 from tolerance.physics.classify import CLASSES, PERSISTENT_LOCKIN
 from tolerance.specs.campaign import CampaignSpec, TableSpec
 
@@ -96,7 +97,7 @@ def _cells(samples: pd.DataFrame, spec: CampaignSpec, table: TableSpec) -> tuple
         c, low, high = quantile_bins(samples[column].to_numpy(dtype=float), table.bins, column)
         code = code * low.size + c
         edges = {k: np.repeat(v, low.size) for k, v in edges.items()}
-        edges[f"{column}_low"], edges[f"{column}_high"] = np.tile(low, n_cells), np.tile(high, n_cells)
+        edges |= dict(zip(lt.edge_columns(column), (np.tile(low, n_cells), np.tile(high, n_cells))))
         n_cells *= low.size
     return code, n_cells, edges
 
@@ -119,21 +120,23 @@ def outcome_events(samples: pd.DataFrame, spec: CampaignSpec) -> tuple[np.ndarra
     return codes, limits
 
 
-def event_counts(cell: np.ndarray, n_cells: int, classes: np.ndarray, limits: dict[str, np.ndarray]) -> dict[str, tuple]:
-    """Per event (lockin, each limit, class_<name> for each class): (count per cell (n_cells,),
-    the suffix of its bound columns)."""
+def event_counts(cell: np.ndarray, n_cells: int, classes: np.ndarray, limits: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per event (lockin_table.events: lockin, each limit, class_<name> for each class): its
+    count per cell (n_cells,)."""
     by_class = np.bincount(cell * len(CLASSES) + classes, minlength=n_cells * len(CLASSES)).reshape(n_cells, -1)
-    out = {"lockin": (by_class[:, PERSISTENT_LOCKIN], "")}
-    out |= {limit: (np.bincount(cell[event], minlength=n_cells), f"_{limit}") for limit, event in limits.items()}
-    return out | {f"class_{cls}": (by_class[:, i], f"_class_{cls}") for i, cls in enumerate(CLASSES)}
+    out = {lt.LOCKIN: by_class[:, PERSISTENT_LOCKIN]}
+    out |= {limit: np.bincount(cell[event], minlength=n_cells) for limit, event in limits.items()}
+    return out | {f"class_{cls}": by_class[:, i] for i, cls in enumerate(CLASSES)}
 
 
-def count_columns(name: str, k: np.ndarray, n: np.ndarray, confidence: float, suffix: str) -> dict[str, np.ndarray]:
-    """n_<name>, p_<name> and the one-sided Clopper-Pearson bounds ci_low<suffix>, ci_high<suffix>."""
+def count_columns(event: str, k: np.ndarray, n: np.ndarray, confidence: float) -> dict[str, np.ndarray]:
+    """The event's columns (lockin_table.event_columns): k, k/n and the one-sided
+    Clopper-Pearson bounds."""
     with np.errstate(divide="ignore", invalid="ignore"):
         p = np.where(n > 0, k / n, np.nan)
     low, high = clopper_pearson(k, n, confidence)
-    return {f"n_{name}": k, f"p_{name}": p, f"ci_low{suffix}": low, f"ci_high{suffix}": high}
+    names = lt.event_columns(event)
+    return {names["n"]: k, names["p"]: p, names["low"]: low, names["high"]: high}
 
 
 def probability_tables(samples: pd.DataFrame, spec: CampaignSpec) -> pd.DataFrame:
@@ -169,16 +172,17 @@ def probability_tables(samples: pd.DataFrame, spec: CampaignSpec) -> pd.DataFram
     confidence = spec.gate.confidence
     classes, limits = outcome_events(samples, spec)
     frames = []
-    tables = [("overall", np.zeros(len(samples), dtype=np.int64), 1, {})]
+    tables = [(lt.OVERALL, np.zeros(len(samples), dtype=np.int64), 1, {})]
     tables += [(t.name, *_cells(samples, spec, t)) for t in spec.tables]
     for name, cell, n_cells, edges in tables:
         n = np.bincount(cell, minlength=n_cells)
         columns = {"table": np.full(n_cells, name, dtype=object), "bin": np.arange(n_cells), "model": spec.models.screen,
                    "method": "clopper-pearson", **edges, "n": n, "truth_runs": 0}  # fmt: skip
-        for event, (k, suffix) in event_counts(cell, n_cells, classes, limits).items():
-            columns |= count_columns(event, k, n, confidence, suffix)
+        for event, k in event_counts(cell, n_cells, classes, limits).items():
+            columns |= count_columns(event, k, n, confidence)
         frames.append(pd.DataFrame(columns))
     out = pd.concat(frames, ignore_index=True)
-    edge_columns = [c for f in frames for c in f.columns if c.endswith(("_low", "_high")) and not c.startswith("ci_")]
-    order = ["table", "bin", "model", "method", *dict.fromkeys(edge_columns)]
-    return out[order + [c for c in frames[0].columns if c not in order]]
+    edge_columns = list(dict.fromkeys(c for f in frames[1:] for c in f.columns if c not in frames[0].columns))
+    order = [*lt.KEYS, *edge_columns]
+    binned = list(dict.fromkeys(spec.column_of(path) for t in spec.tables for path in t.by))
+    return lt.rows("screen", out[order + [c for c in frames[0].columns if c not in order]], lt.events(limits), binned)

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import multifidelity as mf
 from tolerance.campaign import sequential as seq
 from tolerance.campaign.tables import count_columns, event_counts, outcome_events
@@ -18,7 +19,6 @@ from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 COMPARED = ("roll_class", "delta_p_max_q_rad_s", "max_load_factor_g", "lockin_margin")
 # Spawn key of the truth selection's generator, apart from every sampling block's (block indices >= 0).
 TRUTH_KEY = (2**32 - 1,)
-STRATA_TABLE = "strata"  # `table` of the per-stratum rows of lockin.parquet
 
 
 @dataclass(frozen=True)
@@ -116,12 +116,12 @@ def agreement(table: pd.DataFrame, screen: str, model: str) -> dict[str, float |
 
 def truth_tables(plan: TruthPlan, truth: pd.DataFrame, spec: CampaignSpec, model: str,
                  shares: tuple[float, float] = (1.0, 1.0)) -> pd.DataFrame:  # fmt: skip
-    """The truth rows of lockin.parquet, with the columns of tables.probability_tables:
+    """The truth rows of lockin.parquet (tolerance.campaign.lockin_table's kinds truth and strata):
 
-    - table "overall", `model` the truth model, `method` mf.METHOD: every event's probability
+    - table OVERALL, `model` the truth model, `method` mf.METHOD: every event's probability
       at the truth's fidelity (multifidelity.estimate), `n` the samples, `truth_runs`, and
       `n_<event>` the truth events seen in the runs;
-    - table STRATA_TABLE, one row per stratum (`bin`): `screen_class` (or "all"),
+    - table STRATA, one row per stratum (`bin`): `screen_class` (or "all"),
       `lockin_margin_low` / `_high`, `n` = N_h, `weight` W_h, `truth_runs` n_h,
       `screen_n_lockin` (the screen's lock-ins among the N_h), the truth's counts `n_<event>`
       in the runs with their fraction and exact per-stratum bounds (method clopper-pearson).
@@ -131,13 +131,16 @@ def truth_tables(plan: TruthPlan, truth: pd.DataFrame, spec: CampaignSpec, model
     classes, limits = outcome_events(truth, spec)
     counts = event_counts(plan.stratum_of_run, strata.size.size, classes, limits)
     names = np.array([*CLASSES, "all"], dtype=object)[strata.screen_class]  # ALL_CLASSES = -1 -> "all"
-    overall = {"table": ["overall"], "bin": [0], "model": [model], "method": [mf.METHOD], "n": [strata.size.sum()],
+    low_margin, high_margin = lt.edge_columns("lockin_margin")
+    overall = {"table": [lt.OVERALL], "bin": [0], "model": [model], "method": [mf.METHOD], "n": [strata.size.sum()],
                "truth_runs": [plan.runs.sum()]}  # fmt: skip
-    rows = {"table": STRATA_TABLE, "bin": np.arange(strata.size.size), "model": model, "method": "clopper-pearson",
-            "screen_class": names, "lockin_margin_low": strata.margin_low, "lockin_margin_high": strata.margin_high,
+    rows = {"table": lt.STRATA, "bin": np.arange(strata.size.size), "model": model, "method": "clopper-pearson",
+            "screen_class": names, low_margin: strata.margin_low, high_margin: strata.margin_high,
             "n": strata.size, "truth_runs": plan.runs, "weight": strata.weight, "screen_n_lockin": plan.screen_lockins}  # fmt: skip
-    for name, (k, suffix) in counts.items():
+    for name, k in counts.items():
         high, low = (mf.estimate(strata.size, plan.runs, k, 1.0 - tail * share) for share in shares)
-        overall |= {f"n_{name}": [k.sum()], f"p_{name}": [high["p"]], f"ci_low{suffix}": [low["low"]], f"ci_high{suffix}": [high["high"]]}
-        rows |= count_columns(name, k, plan.runs, confidence, suffix)
-    return pd.concat([pd.DataFrame(overall), pd.DataFrame(rows)], ignore_index=True)
+        names = lt.event_columns(name)
+        overall |= {names["n"]: [k.sum()], names["p"]: [high["p"]], names["low"]: [low["low"]], names["high"]: [high["high"]]}
+        rows |= count_columns(name, k, plan.runs, confidence)
+    events = list(counts)
+    return lt.stack([lt.rows("truth", overall, events), lt.rows("strata", rows, events)])

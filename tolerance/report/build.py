@@ -18,6 +18,7 @@ from tolerance.report.page import campaign_page
 
 from tolerance import __version__
 from tolerance.campaign import integrity
+from tolerance.campaign import lockin_table as lt
 from tolerance.models.batch import flight_conditions, make_batch
 from tolerance.models import get_model
 from tolerance.physics.classify import CLASSES
@@ -151,7 +152,7 @@ def table_figures(run: RunData) -> list[tuple[str, str, object]]:
     confidence, out = run.campaign.gate.confidence, []
     screen = f"the screen's ({labels(run)[0]})" if run.truth is not None else labels(run)[0]
     for spec in run.campaign.tables:
-        rows = run.tables[run.tables["table"] == spec.name]
+        rows = lt.select(run.tables, spec.name)
         columns = [run.campaign.column_of(p) for p in spec.by]
         if len(columns) == 1:
             c = columns[0]

@@ -12,7 +12,7 @@ from pathlib import Path
 import pandas as pd
 
 from tolerance.campaign import integrity, store
-from tolerance.campaign.truth import STRATA_TABLE
+from tolerance.campaign import lockin_table as lt
 from tolerance.gate import Verdict, evaluate
 from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 from tolerance.specs.loading import SpecError
@@ -40,24 +40,20 @@ class RunData:
         """The model the campaign's probability is at when it ran truth runs, else None."""
         return (self.manifest.get("truth_lockin") or {}).get("model")
 
-    def _rows(self, table: str, model: str) -> pd.DataFrame:
-        tables = self.tables
-        return tables[(tables["table"] == table) & (tables["model"] == model)]
-
     @property
     def overall(self) -> pd.Series:
         """The screen's overall row of lockin.parquet."""
-        return self._rows("overall", self.campaign.models.screen).iloc[0]
+        return lt.select(self.tables, lt.OVERALL, self.campaign.models.screen).iloc[0]
 
     @property
     def truth_overall(self) -> pd.Series | None:
         """The truth's overall row of lockin.parquet (every event at its fidelity), or None."""
-        return None if self.truth_model is None else self._rows("overall", self.truth_model).iloc[0]
+        return None if self.truth_model is None else lt.select(self.tables, lt.OVERALL, self.truth_model).iloc[0]
 
     @property
     def strata(self) -> pd.DataFrame | None:
         """The per-stratum rows of lockin.parquet in stratum order (`bin`), or None."""
-        return None if self.truth_model is None else self._rows(STRATA_TABLE, self.truth_model).sort_values("bin")
+        return None if self.truth_model is None else lt.select(self.tables, lt.STRATA, self.truth_model).sort_values("bin")
 
 
 def sample_columns(campaign: CampaignSpec) -> list[str]:
