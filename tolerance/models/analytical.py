@@ -48,7 +48,7 @@ def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFra
     if flight is None and mostly_distinct(batch):
         entries = point_masses_of(batch, np.arange(batch.n))
         return outcome_table(batch, integrate_roll_fused(entries, roll_vehicles(batch), batch.config.classifier.lock_floor))
-    groups = batch.trajectory_groups[1]
+    groups = batch.trajectory_groups.of_vehicle
     n_groups = groups.max(initial=0) + 1
     if flight is not None or n_groups == 1:
         return outcome_table(batch, run(batch, flight=flight)[2])

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -39,6 +40,14 @@ def _drives_point_mass(path: str) -> bool:
     return moves_trajectory(path) and (not path.startswith("aero.") or path.endswith(".ca"))
 
 
+class Groups(NamedTuple):
+    """Vehicles grouped by the values of some fields: `first`, the index of each group's first
+    vehicle (groups,); `of_vehicle`, the group of each vehicle (n,)."""
+
+    first: np.ndarray
+    of_vehicle: np.ndarray
+
+
 @dataclass(frozen=True)
 class Batch:
     """n vehicles: `config` for the model choices, `columns` (n,) for every numeric field."""
@@ -53,22 +62,22 @@ class Batch:
     def __getitem__(self, path: str) -> np.ndarray:
         return self.columns[path]
 
-    def _groups(self, selects) -> tuple[np.ndarray, np.ndarray]:
-        """(index of each group's first vehicle, group of each vehicle) over the fields `selects`."""
+    def _groups(self, selects) -> Groups:
+        """The groups of vehicles over the fields `selects`."""
         keys = [p for p, v in self.columns.items() if selects(p) and np.ptp(v) > 0]
         if not keys:
-            return np.zeros(1, dtype=np.int64), np.zeros(self.n, dtype=np.int64)
+            return Groups(np.zeros(1, dtype=np.int64), np.zeros(self.n, dtype=np.int64))
         table = np.stack([self.columns[k] for k in keys], axis=1)
         _, first, inverse = np.unique(table, axis=0, return_index=True, return_inverse=True)
-        return first, inverse.reshape(-1)
+        return Groups(first, inverse.reshape(-1))
 
     @cached_property
-    def trajectory_groups(self) -> tuple[np.ndarray, np.ndarray]:
+    def trajectory_groups(self) -> Groups:
         """Groups of vehicles with the same flight conditions (the rows of FlightConditions)."""
         return self._groups(moves_trajectory)
 
     @cached_property
-    def point_mass_groups(self) -> tuple[np.ndarray, np.ndarray]:
+    def point_mass_groups(self) -> Groups:
         """Groups of vehicles that fly the same point-mass trajectory."""
         return self._groups(_drives_point_mass)
 
@@ -91,7 +100,7 @@ def mostly_distinct(batch: Batch) -> bool:
         return count * FUSED_BELOW > batch.n
 
     columns = (v for path, v in batch.columns.items() if moves_trajectory(path))
-    return any(too_many(np.unique(v).size) for v in columns) or too_many(batch.trajectory_groups[0].size)
+    return any(too_many(np.unique(v).size) for v in columns) or too_many(batch.trajectory_groups.first.size)
 
 
 def make_batch(
@@ -256,7 +265,7 @@ def roll_vehicles(batch: Batch) -> RollVehicles:
     _, pitch, yaw, pxy, pxz = body_inertia(batch)
     mean, half_difference, pyz, pxy, pxz = offset_frame_inertia(pitch, yaw, pxy, pxz, np.arctan2(dz, dy))
     return RollVehicles(
-        traj=batch.trajectory_groups[1],
+        traj=batch.trajectory_groups.of_vehicle,
         mass_slug=batch["mass.mass_slug"],
         area_ft2=batch["mass.reference_area_ft2"],
         length_ft=batch["mass.reference_length_ft"],

@@ -96,7 +96,7 @@ def max_q_steps(batch: Batch, flight: FlightConditions, dt: float) -> np.ndarray
     clips the step to each run's last)."""
     steps = np.rint(flight.max_q_time_s() / dt).astype(np.int64)
     steps[flight.max_q_index() == flight.last] = np.iinfo(np.int64).max
-    return steps[batch.trajectory_groups[1]]
+    return steps[batch.trajectory_groups.of_vehicle]
 
 
 def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> RollResult:
