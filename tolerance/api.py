@@ -29,6 +29,9 @@ from tolerance.design import design_study as design
 from tolerance.models.registry import DEFAULT_MODEL
 from tolerance.specs.errors import SpecError
 
+# pydantic writes JSON Schema draft 2020-12; saying so lets editors and validators read it.
+JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
+
 if TYPE_CHECKING:
     import pandas as pd
 
@@ -38,8 +41,8 @@ if TYPE_CHECKING:
     from tolerance.specs.loading import Overrides
     from tolerance.specs.vehicle import VehicleConfig
 
-__all__ = ["Campaign", "Run", "Simulation", "allocate", "critical", "design", "json_ready", "open_run", "report", "sensitivity",
-           "simulate", "verdict", "vehicle"]
+__all__ = ["Bench", "Campaign", "Run", "Simulation", "allocate", "bench", "critical", "design", "json_ready", "open_run", "report",
+           "schema", "sensitivity", "simulate", "verdict", "vehicle"]
 
 def vehicle(config: str | Path | VehicleConfig, overrides: Overrides | None = None) -> VehicleConfig:
     """A vehicle config from a YAML file (or a VehicleConfig), the overrides applied; a campaign
@@ -270,6 +273,20 @@ class Simulation:
     def roll_class(self) -> str:
         return str(self.outcome["roll_class"])
 
+    def write_history(self, path: str | Path) -> None:
+        """The history into `path`, parquet or CSV by its suffix, atomically (a temporary file
+        renamed into place); SpecError for another suffix or a folder that does not exist."""
+        from tolerance.campaign.store import atomic_write
+
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix not in (".parquet", ".csv"):
+            raise SpecError(f"--out {path}: the file must end in .parquet or .csv")
+        if not path.parent.exists():
+            raise SpecError(f"--out {path}: folder {path.parent} does not exist")
+        frame = self.history
+        atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False))
+
 
 def simulate(config: str | Path | VehicleConfig, model: str = DEFAULT_MODEL, overrides: Overrides | None = None) -> Simulation:
     """`tolerance simulate`: one vehicle's roll history and outcome; a vehicle whose outcome is
@@ -307,3 +324,41 @@ def critical(config: str | Path | VehicleConfig, plane: str, model: str = DEFAUL
     check_vehicle_memory(chosen, GRID)
     check_vehicle(get_model(model), chosen)  # no field the model would leave out
     return critical_asymmetry(chosen, plane, evaluator(model, chosen))
+
+
+@dataclass(frozen=True)
+class Bench:
+    """`tolerance bench`: `figures` (the target CPU, the --sizes table of one model and every
+    model's figures, what --json prints) and `sections`, every model's figures by title."""
+
+    figures: dict
+    sections: list[tuple[str, dict]]
+
+
+def bench(config: str | Path | VehicleConfig, model: str, sizes: list[int], every_model: bool = True,
+          overrides: Overrides | None = None) -> Bench:  # fmt: skip
+    """`tolerance bench`: `model` on batches of `sizes` vehicles sharing one trajectory, then
+    (every_model) every model on one shared trajectory and on vehicles each with its own."""
+    from tolerance.bench import bench_full_tolerances, bench_models, bench_sizes, bench_trajectories
+    from tolerance.simd import target
+    from tolerance.specs.limits import check_vehicle_memory
+
+    chosen = vehicle(config, overrides)
+    check_vehicle_memory(chosen, max(sizes))
+    figures, sections = {**target(), **bench_sizes(chosen, model, sizes)}, []
+    if every_model:
+        sections = [("every model on one shared trajectory, all cores:", bench_models(chosen)),
+                    ("every vehicle its own mass, inertias, aerodynamic scales and entry (trajectories included), all cores:",
+                     {**bench_trajectories(chosen), **bench_full_tolerances(chosen)})]  # fmt: skip
+        for _, found in sections:
+            figures.update(found)
+    return Bench(figures, sections)
+
+
+def schema(which: str) -> dict:
+    """`tolerance schema`: the JSON Schema (draft 2020-12) of a campaign or a vehicle config."""
+    from tolerance.specs.campaign import CampaignSpec
+    from tolerance.specs.vehicle import VehicleConfig
+
+    model = {"campaign": CampaignSpec, "vehicle": VehicleConfig}[which]
+    return {"$schema": JSON_SCHEMA_DIALECT, **model.model_json_schema()}

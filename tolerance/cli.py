@@ -23,8 +23,6 @@ from tolerance.parser import build_parser
 from tolerance.specs.errors import SpecError
 
 EXIT_USAGE = 2
-# pydantic writes JSON Schema draft 2020-12; saying so lets editors and validators read it.
-JSON_SCHEMA_DIALECT = "https://json-schema.org/draft/2020-12/schema"
 EXIT_INTERRUPTED = 130  # 128 + SIGINT
 EXIT_TERMINATED = 128 + signal.SIGTERM
 DEBUG_VARIABLE = "TOLERANCE_DEBUG"  # set: an internal error also prints its traceback
@@ -49,18 +47,6 @@ def emit(args: argparse.Namespace, payload: dict, lines: list[str]) -> None:
         print("\n".join(lines))
 
 
-def write_table(frame, path: Path) -> None:
-    """Write parquet or CSV by suffix, atomically (a temporary file renamed into place)."""
-    from tolerance.campaign.store import atomic_write
-
-    suffix = path.suffix.lower()
-    if suffix not in (".parquet", ".csv"):
-        raise SpecError(f"--out {path}: the file must end in .parquet or .csv")
-    if not path.parent.exists():
-        raise SpecError(f"--out {path}: folder {path.parent} does not exist")
-    atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False) if suffix == ".parquet" else frame.to_csv(tmp, index=False))
-
-
 def cmd_validate(args) -> int:
     from tolerance.specs.campaign_file import is_campaign
     from tolerance.specs.loading import read_yaml
@@ -79,7 +65,7 @@ def cmd_validate(args) -> int:
 def cmd_simulate(args) -> int:
     found = api.simulate(args.config, args.model, args.set)
     if args.out:
-        write_table(found.history, Path(args.out))
+        found.write_history(args.out)
     outcome = found.outcome
     payload = api.json_ready({"model": args.model, **{k: outcome[k] for k in outcome.index}})
     payload["roll_class"] = found.roll_class
@@ -100,26 +86,14 @@ def cmd_critical(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from tolerance.bench import bench_full_tolerances, bench_models, bench_sizes, bench_trajectories
-    from tolerance.simd import target
-    from tolerance.specs.limits import check_vehicle_memory
-
     try:
         sizes = [int(s) for s in args.sizes.split(",")]
     except ValueError:
         sizes = []
     if not sizes or min(sizes) < 1:
         raise SpecError(f"--sizes {args.sizes!r}: expected comma-separated whole numbers of vehicles, each at least 1")
-    config = api.vehicle(args.config, args.set)
-    check_vehicle_memory(config, max(sizes))
-    result, every_model = {**target(), **bench_sizes(config, args.model, sizes)}, []
-    if not args.sizes_only:
-        every_model = [("every model on one shared trajectory, all cores:", bench_models(config)),
-                       ("every vehicle its own mass, inertias, aerodynamic scales and entry (trajectories included), all cores:",
-                        {**bench_trajectories(config), **bench_full_tolerances(config)})]  # fmt: skip
-        for _, figures in every_model:
-            result.update(figures)
-    emit(args, result, printing.bench_lines(args.model, result, every_model))
+    found = api.bench(args.config, args.model, sizes, not args.sizes_only, args.set)
+    emit(args, found.figures, printing.bench_lines(args.model, found.figures, found.sections))
     return 0
 
 
@@ -178,12 +152,7 @@ def cmd_gate(args) -> int:
 
 
 def cmd_schema(args) -> int:
-    from tolerance.specs.campaign import CampaignSpec
-    from tolerance.specs.vehicle import VehicleConfig
-
-    model = {"campaign": CampaignSpec, "vehicle": VehicleConfig}[args.which]
-    schema = {"$schema": JSON_SCHEMA_DIALECT, **model.model_json_schema()}
-    print(json.dumps(schema, indent=None if args.json else 2))
+    print(json.dumps(api.schema(args.which), indent=None if args.json else 2))
     return 0
 
 
@@ -244,8 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     def show(message, category, *rest, **kwargs):  # a spec's warning as one line, like its errors, once
         if category.__name__ != "SupportWarning":
             shown(message, category, *rest, **kwargs)
-        elif str(message) not in said:  # the campaign is checked again before a run, by then with other modules
-            said.add(str(message))  # imported, whose warning filters make Python forget it was shown
+        elif str(message) not in said:  # a campaign built again (a design point, a scaled allocation) is checked
+            said.add(str(message))  # again, by then with other modules imported, whose warning filters make Python forget it
             print(f"tolerance {args.command}: warning: {message}", file=sys.stderr)
 
     warnings.showwarning = show

@@ -9,7 +9,7 @@ import jsonschema
 import pytest
 import yaml
 
-from tolerance.cli import JSON_SCHEMA_DIALECT
+from tolerance.api import JSON_SCHEMA_DIALECT
 
 from ..conftest import CONFIGS
 from .test_cli import assert_user_error, one_json, run
