@@ -71,5 +71,8 @@ def test_a_registered_designs_facts_reach_the_checks(levels):
     columns = len(plain.sampled_columns) + OUTCOME_COLUMNS
     assert held == AGGREGATION_COPIES * (50_000 - 777) * columns * 8  # 777 runs' rows held at its end, not 50,000
     assert blind_screen(levelled, reference) == blind_screen(plain, reference)
+    importance = spec(method=IMPORTANCE)  # with a truth model it does not run: no truth phase
+    assert memory_estimate(importance, reference)["truth"] == memory_estimate(spec(models={"screen": "analytical"}), reference)["truth"]
+    assert memory_estimate(importance, reference)["truth"] < memory_estimate(plain, reference)["truth"]
     with pytest.raises(SpecError, match="compares plain Monte Carlo samples point by point"):
         run_study(levelled, reference, [], 3, Path("never"), lambda *a: None)

@@ -135,7 +135,7 @@ def _compile(model, vehicle: VehicleConfig) -> None:
 
 def _warn_on_costs(campaign: CampaignSpec) -> None:
     """A truth model cheaper than the screen is allowed (the estimate stays unbiased), but said."""
-    model, external = campaign.models.truth_model, campaign.models.external
+    model, external = design_of(campaign).truth_model(campaign), campaign.models.external
     if model is not None and get_model(model, external).cost < get_model(campaign.models.screen, external).cost:
         print(f"tolerance run: note: the truth model {model!r} is cheaper than the screen {campaign.models.screen!r}: "
               "a screen-only campaign with the truth as its screen would cost less", file=sys.stderr)  # fmt: skip

@@ -78,14 +78,14 @@ def memory_estimate(
     `truth`, `aggregation`, and `peak` (the largest), with the numbers they come from.
     top_altitude_ft : the highest entry altitude a vehicle can have (default: the vehicle's)."""
     samples_per_trajectory, trajectory = _trajectory_bytes(vehicle, top_altitude_ft)
-    held = method_of(campaign).held_runs(campaign)
-    chunk = method_of(campaign).batch_runs(campaign)
+    method = method_of(campaign)
+    held, chunk = method.held_runs(campaign), method.batch_runs(campaign)
     per_vehicle_trajectory = not shares_trajectory(campaign.perturbed_fields)
     trajectories = 1
     if per_vehicle_trajectory:
         trajectories = min(chunk, MAX_TRAJECTORIES)
     worker = WORKER_BASE_BYTES + trajectories * trajectory + chunk * VEHICLE_BYTES
-    truth_runs = campaign.models.truth_budget if campaign.models.truth_model else 0
+    truth_runs = campaign.models.truth_budget if method.truth_model(campaign) else 0  # importance sampling runs none
     truth_trajectories = min(truth_runs, TRUTH_PIECE) if per_vehicle_trajectory else min(truth_runs, 1)
     columns = len(campaign.sampled_columns) + OUTCOME_COLUMNS
     cells = sum(t.bins ** len(t.by) + len(t.by) * (t.bins + 1) for t in campaign.tables) + 1
