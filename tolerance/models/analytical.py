@@ -49,7 +49,7 @@ def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFra
         entries = point_masses_of(batch, np.arange(batch.n))
         vehicles = roll_vehicles(batch, own_trajectories=True)
         return outcome_table(batch, integrate_roll_fused(entries, vehicles, batch.config.classifier.lock_floor))
-    groups = batch.trajectory_groups[1]
+    groups = batch.trajectory_groups.of_vehicle
     n_groups = groups.max(initial=0) + 1
     if flight is not None or n_groups == 1:
         return outcome_table(batch, run(batch, flight=flight)[2])

@@ -12,10 +12,11 @@ from pathlib import Path
 import pandas as pd
 
 from tolerance.campaign import integrity, store
-from tolerance.campaign.truth import STRATA_TABLE
+from tolerance.campaign import lockin_table as lt
 from tolerance.gate import Verdict, evaluate
 from tolerance.specs.campaign import SAMPLE_ID, CampaignSpec
 from tolerance.specs.loading import SpecError
+from tolerance.specs.methods import METHODS
 from tolerance.specs.vehicle import VehicleConfig
 
 OUTCOMES = (SAMPLE_ID, "roll_class", "delta_p_max_q_rad_s", "max_load_factor_g")
@@ -39,24 +40,20 @@ class RunData:
         """The model the campaign's probability is at when it ran truth runs, else None."""
         return (self.manifest.get("truth_lockin") or {}).get("model")
 
-    def _rows(self, table: str, model: str) -> pd.DataFrame:
-        tables = self.tables
-        return tables[(tables["table"] == table) & (tables["model"] == model)]
-
     @property
     def overall(self) -> pd.Series:
         """The screen's overall row of lockin.parquet."""
-        return self._rows("overall", self.campaign.models.screen).iloc[0]
+        return lt.select(self.tables, lt.OVERALL, self.campaign.models.screen).iloc[0]
 
     @property
     def truth_overall(self) -> pd.Series | None:
         """The truth's overall row of lockin.parquet (every event at its fidelity), or None."""
-        return None if self.truth_model is None else self._rows("overall", self.truth_model).iloc[0]
+        return None if self.truth_model is None else lt.select(self.tables, lt.OVERALL, self.truth_model).iloc[0]
 
     @property
     def strata(self) -> pd.DataFrame | None:
         """The per-stratum rows of lockin.parquet in stratum order (`bin`), or None."""
-        return None if self.truth_model is None else self._rows(STRATA_TABLE, self.truth_model).sort_values("bin")
+        return None if self.truth_model is None else lt.select(self.tables, lt.STRATA, self.truth_model).sort_values("bin")
 
 
 def sample_columns(campaign: CampaignSpec) -> list[str]:
@@ -69,13 +66,14 @@ def _read(run_dir: Path, manifest: dict, name: str, columns: list[str] | None) -
     return integrity.read_table(run_dir, manifest, name, columns)
 
 
-def is_importance(manifest: dict) -> bool:
-    """Whether the run is importance-sampled (`method: importance`)."""
-    return (manifest.get("lockin") or {}).get("method") == "importance"
+def is_weighted(manifest: dict) -> bool:
+    """Whether the run's samples carry importance weights (its method's `weighted`: importance sampling)."""
+    method = METHODS.get((manifest.get("lockin") or {}).get("method"))
+    return method is not None and method.weighted
 
 
 def load_run(run_dir: Path, checked: integrity.CheckedRun | None = None) -> RunData:
-    """The run in run_dir (plain Monte Carlo: an importance-sampled run is tolerance.report.weighted's);
+    """The run in run_dir (plain draws: a run of weighted samples is tolerance.report.weighted's);
     `checked`: integrity.checked_run's answer when already had."""
     run_dir = Path(run_dir)
     checked = checked or integrity.checked_run(run_dir)  # complete, every file as the run wrote it, lockin.parquet consistent
