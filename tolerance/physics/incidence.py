@@ -30,12 +30,19 @@ _inlined = njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", 
 
 
 @_inlined
+def turn_rate(d_re, d_im, w_re, w_im):
+    """s of Eq. L12's term i s delta: (theta cot theta - 1) / theta^2 times Im(Omega delta*) (the
+    tangential rate times theta), rad/s, at incidence delta = d_re + i d_im and transverse rate
+    Omega = w_re + i w_im."""
+    theta2 = d_re * d_re + d_im * d_im
+    return (G1 + theta2 * (G2 + theta2 * G3)) * (w_im * d_re - w_re * d_im)
+
+
+@_inlined
 def tangential_turn(d_re, d_im, w_re, w_im):
     """The term Eq. L12 adds to (Re delta_dot, Im delta_dot) at incidence delta = d_re + i d_im
     and transverse rate Omega = w_re + i w_im (rad, rad/s): (theta cot theta - 1) times the part
     of Omega across delta. Zero at delta = 0 and along delta; across it, it changes the
     direction of delta only, never theta."""
-    theta2 = d_re * d_re + d_im * d_im
-    # (theta cot theta - 1) / theta^2 times Im(Omega delta*): the tangential rate times theta
-    turn = (G1 + theta2 * (G2 + theta2 * G3)) * (w_im * d_re - w_re * d_im)
+    turn = turn_rate(d_re, d_im, w_re, w_im)
     return -turn * d_im, turn * d_re
