@@ -43,15 +43,14 @@ from tolerance.physics.linear_constants import F_NORMAL, F_PCR, K_LOAD, K_PCR, K
 from tolerance.physics.observe import RollResult, new_observations, observe_step
 from tolerance.specs import VehicleConfig, load
 
-fast = njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
+fast = njit(cache=True, forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
 GAUSS_A, GAUSS_B = 0.5 - np.sqrt(3.0) / 6.0, 0.5 + np.sqrt(3.0) / 6.0
 COMMUTATOR = np.sqrt(3.0) / 12.0
 PIO2_HI, PIO2_LO, TWO_OVER_PI = 1.5707963267341256, 6.077100506506192e-11, 2.0 / np.pi  # pi / 2 in two parts
-# Taylor coefficients of sin and cos on [-pi/4, pi/4] (fdlibm's kernels)
-SIN = (-1.6666666666666632e-01, 8.3333333332248946e-03, -1.9841269834414642e-04, 2.7557315095857512e-06,
-       -2.5051132068021699e-08, 1.5918144304485914e-10)  # fmt: skip
-COS = (-0.5, 4.1666666666666602e-02, -1.3888888888874107e-03, 2.4801587289476729e-05, -2.7557314351390663e-07,
-       2.0875723212981748e-09, -1.1359647557788195e-11)  # fmt: skip
+# Taylor coefficients of sin and cos, r^3 .. r^15 and r^2 .. r^16: on [-pi/4, pi/4] the terms
+# left out are below 1e-16
+SIN = tuple((-1.0) ** n / float(np.prod(np.arange(1, 2 * n + 2))) for n in range(1, 8))
+COS = tuple((-1.0) ** n / float(np.prod(np.arange(1, 2 * n + 1))) for n in range(1, 9))
 CASES = {"p_i = 12.56 rad/s": [], "p_i = 5 rad/s": ["entry.roll_rate_rad_s=5"]}
 
 
@@ -66,8 +65,8 @@ def _sincos(t):
     n = np.floor(t * TWO_OVER_PI + 0.5)
     r = (t - n * PIO2_HI) - n * PIO2_LO
     r2 = r * r
-    s = r + r * r2 * (SIN[0] + r2 * (SIN[1] + r2 * (SIN[2] + r2 * (SIN[3] + r2 * (SIN[4] + r2 * SIN[5])))))
-    c = 1.0 + r2 * (COS[0] + r2 * (COS[1] + r2 * (COS[2] + r2 * (COS[3] + r2 * (COS[4] + r2 * (COS[5] + r2 * COS[6]))))))
+    s = r + r * r2 * (SIN[0] + r2 * (SIN[1] + r2 * (SIN[2] + r2 * (SIN[3] + r2 * (SIN[4] + r2 * (SIN[5] + r2 * SIN[6]))))))
+    c = 1.0 + r2 * (COS[0] + r2 * (COS[1] + r2 * (COS[2] + r2 * (COS[3] + r2 * (COS[4] + r2 * (COS[5] + r2 * (COS[6] + r2 * COS[7])))))))  # fmt: skip
     half = np.floor(0.5 * n)
     odd = n - 2.0 * half  # the quadrant n mod 4 = 2 (half mod 2) + odd
     upper = half - 2.0 * np.floor(0.5 * half)
@@ -76,9 +75,9 @@ def _sincos(t):
 
 @fast
 def _exp(x):
-    """e^x for the small |x| of a step's decay (|x| < 4: relative error below 1e-12)."""
+    """e^x for the small |x| of a step's decay (relative error below 1e-11 for |x| <= 4)."""
     y = x * 0.0625
-    e = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0 + y * (1.0 / 5040.0 + y / 40320.0)))))))  # fmt: skip
+    e = 1.0 + y * (1.0 + y * (0.5 + y * (1.0 / 6.0 + y * (1.0 / 24.0 + y * (1.0 / 120.0 + y * (1.0 / 720.0 + y * (1.0 / 5040.0 + y * (1.0 / 40320.0 + y / 362880.0))))))))  # fmt: skip
     e = e * e
     e = e * e
     e = e * e
@@ -177,7 +176,7 @@ def _step(y, c1, c2, pa, pb, sa, sb, k, h):
     return dsr + n0r, dsi + n0i, wsr + n1r, wsi + n1i, p
 
 
-@njit(error_model="numpy", fastmath={"contract"})
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _kernel(table, sample_dt, h, n_steps, max_q_step, const, state, lock_floor, obs):
     """The scheme for vehicles on trajectory 0 of table, observed every step, blocks of BLOCK."""
     n = state.shape[1]
