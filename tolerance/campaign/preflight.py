@@ -15,7 +15,6 @@ from tolerance.campaign.phases import compiled_count
 from tolerance.campaign.workers import end_with_parent
 from tolerance.models import compiles_alone, get_model, own_workers
 from tolerance.models.batch import make_batch, shared_flight
-from tolerance.models.campaigns import check_against_vehicle
 from tolerance.specs.campaign import CampaignSpec
 from tolerance.specs.limits import check_memory
 from tolerance.specs.loading import SpecError
@@ -66,8 +65,9 @@ def check_dir(run_dir: Path, campaign: CampaignSpec, vehicle: VehicleConfig, dig
 
 def preflight(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, jobs: int, resume: bool) -> tuple[str, dict | None]:
     """Every check of a run that needs no model (reads only, writes nothing): (config hash, the
-    manifest of the run in run_dir when --resume finds it complete, else None)."""
-    check_against_vehicle(campaign, vehicle)
+    manifest of the run in run_dir when --resume finds it complete, else None). The campaign
+    and vehicle are checked against each other already, once, where they were built
+    (tolerance.models.campaigns.check_against_vehicle)."""
     if jobs < 1:
         raise SpecError(f"--jobs must be at least 1, got {jobs}")
     digest = store.config_hash(campaign, vehicle)
@@ -135,7 +135,7 @@ def _compile(model, vehicle: VehicleConfig) -> None:
 
 def _warn_on_costs(campaign: CampaignSpec) -> None:
     """A truth model cheaper than the screen is allowed (the estimate stays unbiased), but said."""
-    model, external = campaign.models.truth_model, campaign.models.external
+    model, external = design_of(campaign).truth_model(campaign), campaign.models.external
     if model is not None and get_model(model, external).cost < get_model(campaign.models.screen, external).cost:
         print(f"tolerance run: note: the truth model {model!r} is cheaper than the screen {campaign.models.screen!r}: "
               "a screen-only campaign with the truth as its screen would cost less", file=sys.stderr)  # fmt: skip
