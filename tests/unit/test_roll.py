@@ -20,7 +20,7 @@ from tolerance.physics.roll_fused import integrate_roll_fused
 
 @pytest.fixture(scope="module")
 def flight(reference):
-    return analytical.run(make_batch(reference))[0]
+    return analytical.run(make_batch(reference)).flight
 
 
 def p_history(config, flight, columns):
@@ -198,7 +198,7 @@ def test_trajectories_that_each_differ_keep_their_vehicles_order(reference):
     batch = make_batch(reference, {"aero.scale.cma": rng.normal(1.0, 0.05, n), "entry.velocity_ft_s": rng.normal(19500, 100, n),
                                    "asymmetry.cn0": np.full(n, 2.5e-4)})  # fmt: skip
     assert not np.array_equal(batch.point_mass_groups[1], np.arange(n))  # the orders differ
-    together = analytical.outcome_table(batch, analytical.run(batch)[2])
+    together = analytical.outcome_table(batch, analytical.run(batch).result)
     for i in range(n):
         alone = analytical.outcomes(batch.take(np.array([i])))
         pd.testing.assert_frame_equal(together.iloc[i : i + 1].reset_index(drop=True), alone)

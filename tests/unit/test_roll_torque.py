@@ -112,6 +112,6 @@ def test_the_fused_kernels_fly_a_roll_torque_as_the_stored_paths_do():
     n = 100
     columns = {"entry.velocity_ft_s": rng.normal(19500, 100, n), "asymmetry.cn0": rng.normal(2.5e-4, 1e-4, n)}
     batch = make_batch(config, {**torques(config, rng.normal(0.0, MACH_CL0[0], n)), **columns})
-    assert analytical.outcomes(batch).equals(outcome_table(batch, analytical.run(batch)[2]))
+    assert analytical.outcomes(batch).equals(outcome_table(batch, analytical.run(batch).result))
     pd.testing.assert_frame_equal(outcome_table(batch, linear.run_fused(batch).result),
                                   outcome_table(batch, linear.run(batch)[1].result), check_exact=True)  # fmt: skip

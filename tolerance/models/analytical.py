@@ -4,6 +4,7 @@ outcome table, and the full history of single vehicles."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -27,15 +28,22 @@ from tolerance.physics.trim import (
 from tolerance.specs.fields import MAX_TRAJECTORIES
 
 
-def run(
-    batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None
-) -> tuple[FlightConditions, RollVehicles, RollResult]:
+class AnalyticalRun(NamedTuple):
+    """A batch's run on stored flight conditions: the conditions, its vehicles as the kernel
+    takes them, their figures."""
+
+    flight: FlightConditions
+    vehicles: RollVehicles
+    result: RollResult
+
+
+def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> AnalyticalRun:
     """Run the batch on stored flight conditions; `flight` may be given when already computed
     for the batch's trajectory groups."""
     if flight is None:
         flight = flight_conditions(batch)
     vehicles = roll_vehicles(batch)
-    return flight, vehicles, integrate_roll(flight, vehicles, batch.config.classifier.lock_floor, keep_history)
+    return AnalyticalRun(flight, vehicles, integrate_roll(flight, vehicles, batch.config.classifier.lock_floor, keep_history))
 
 
 def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFrame:
@@ -52,9 +60,9 @@ def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFra
     groups = batch.trajectory_groups.of_vehicle
     n_groups = groups.max(initial=0) + 1
     if flight is not None or n_groups == 1:
-        return outcome_table(batch, run(batch, flight=flight)[2])
+        return outcome_table(batch, run(batch, flight=flight).result)
     if n_groups <= MAX_TRAJECTORIES:
-        return outcome_table(batch, run(batch)[2])
+        return outcome_table(batch, run(batch).result)
     pieces = [np.flatnonzero(groups // MAX_TRAJECTORIES == k) for k in range(groups.max() // MAX_TRAJECTORIES + 1)]
     table = pd.concat([outcomes(batch.take(rows)) for rows in pieces], ignore_index=True)
     return table.iloc[np.argsort(np.concatenate(pieces), kind="stable")].reset_index(drop=True)
