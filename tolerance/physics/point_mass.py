@@ -65,6 +65,16 @@ def flat_index(o, row, j, block):
     return np.uint64(o + row * block + j)
 
 
+def indexer(block: int):
+    """flat_index bound to a kernel's row length `block` (a constant where it is compiled):
+    each kernel module's `_ix(o, row, j)`."""
+
+    def ix(o, row, j):
+        return flat_index(o, row, j, block)
+
+    return ir_inlined(ix)
+
+
 @inlined
 def redo(work, o, m, row, block, members):
     """How many of the block's m members (rows of `block`) have work row `row` > 0, their

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from tolerance.physics import point_mass
-from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
+from tolerance.physics.block_kernels import block_kernel, inlined, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
 from tolerance.physics.offset_frame import (
     AREA,
@@ -52,7 +52,7 @@ from tolerance.physics.offset_frame import (
     WEIGHT,
     RollVehicles,
 )
-from tolerance.physics.point_mass import flat_index
+from tolerance.physics.point_mass import indexer
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.physics.trim import (
     critical_roll_rate,
@@ -101,9 +101,7 @@ LAST, Q_TOP, K_TOP, K_MAX, ASIDE, KEPT = range(PM + point_mass.N_ROWS, PM + poin
 N_FUSED = KEPT + N_OBS
 
 
-@ir_inlined
-def _ix(o, row, j):
-    return flat_index(o, row, j, ROW)
+_ix = indexer(ROW)
 
 
 @inlined

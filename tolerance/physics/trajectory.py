@@ -20,8 +20,8 @@ import numpy as np
 from tolerance.physics import point_mass
 from tolerance.physics.aero import AeroTables, MachGrid, mach_interval
 from tolerance.physics.atmosphere import Atmosphere, StandardAtmosphere, tabulate_atmosphere
-from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
-from tolerance.physics.point_mass import ALIVE, COEFFICIENTS, END, MID, N_ROWS, N_SAMPLED, coefficient, flat_index
+from tolerance.physics.block_kernels import block_kernel, inlined, run_blocks
+from tolerance.physics.point_mass import ALIVE, COEFFICIENTS, END, MID, N_ROWS, N_SAMPLED, coefficient, indexer
 
 
 @dataclass(frozen=True)
@@ -97,9 +97,7 @@ BLOCK = 64  # trajectories per block of the stored kernel
 SPEED_MARGIN = 1.01  # a step to more than this times the speed bound is unstable (point_mass.advance)
 
 
-@ir_inlined
-def _ix(o, row, j):
-    return flat_index(o, row, j, BLOCK)
+_ix = indexer(BLOCK)
 
 
 @dataclass(frozen=True)
