@@ -96,7 +96,7 @@ def linear_trim(reference, p, cm0, time_s, qbar, rho):
                               gamma_rad=np.zeros((1, n)), rho_slug_ft3=np.full((1, n), rho), q_psf=np.full((1, n), qbar),
                               mach=np.full((1, n), 12.0), last=np.array([n - 1]), **held)  # fmt: skip
     columns = {k.replace("__", "."): [v] for k, v in COLUMNS.items()} | {"entry.roll_rate_rad_s": [p], "asymmetry.cm0": [cm0]}
-    h = linear.run(make_batch(with_linear_step(reference, 0.002), columns), keep_history=True, flight=flight)[1].history[0]
+    h = linear.run(make_batch(with_linear_step(reference, 0.002), columns), keep_history=True, flight=flight).run.history[0]
     return h[-1, kernel.H_BETA] + 1j * h[-1, kernel.H_ALPHA]
 
 

@@ -34,7 +34,7 @@ def with_linear_step(config, step_s):
 
 def histories(config, columns, flight=None):
     """(n, n_steps + 1, N_HIST) histories of a batch with per-vehicle columns (path -> list)."""
-    return linear.run(make_batch(config, columns), keep_history=True, flight=flight)[1].history
+    return linear.run(make_batch(config, columns), keep_history=True, flight=flight).run.history
 
 
 def frozen_flight(config, time_s, step_s=0.05, **coefficients):
@@ -69,7 +69,7 @@ def fly_frozen(config, p, time_s, step_s, cm0=0.0, cn0=0.0, disturbed=1.0, **coe
     entry = {"entry.alpha_deg": [disturbed * config.entry.alpha_deg], "entry.yaw_rate_rad_s": [disturbed * config.entry.yaw_rate_rad_s]}
     batch = make_batch(cfg, {"entry.roll_rate_rad_s": [p], "asymmetry.cg_offset_y_ft": [0.0], "asymmetry.cm0": [cm0],
                              "asymmetry.cn0": [cn0], **entry})  # fmt: skip
-    h = linear.run(batch, keep_history=True, flight=frozen_flight(cfg, time_s, **coefficients))[1].history[0]
+    h = linear.run(batch, keep_history=True, flight=frozen_flight(cfg, time_s, **coefficients)).run.history[0]
     assert np.all(h[:, kernel.H_P] == p)
     return h[:, kernel.H_BETA] + 1j * h[:, kernel.H_ALPHA]
 

@@ -23,7 +23,7 @@ def with_numerics(config, **numerics):
 
 def both(batch):
     """(fused, stored) outcome tables of a batch."""
-    return outcome_table(batch, linear.run_fused(batch).result), outcome_table(batch, linear.run(batch)[1].result)
+    return outcome_table(batch, linear.run_fused(batch).result), outcome_table(batch, linear.run(batch).run.result)
 
 
 @pytest.fixture(scope="module")

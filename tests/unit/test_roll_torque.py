@@ -114,4 +114,4 @@ def test_the_fused_kernels_fly_a_roll_torque_as_the_stored_paths_do():
     batch = make_batch(config, {**torques(config, rng.normal(0.0, MACH_CL0[0], n)), **columns})
     assert analytical.outcomes(batch).equals(outcome_table(batch, analytical.run(batch).result))
     pd.testing.assert_frame_equal(outcome_table(batch, linear.run_fused(batch).result),
-                                  outcome_table(batch, linear.run(batch)[1].result), check_exact=True)  # fmt: skip
+                                  outcome_table(batch, linear.run(batch).run.result), check_exact=True)  # fmt: skip

@@ -7,6 +7,7 @@ refined by a parabola (FlightConditions.max_q_time_s), rounded to the linear ste
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -47,7 +48,14 @@ def check_step(batch: Batch, stiffness: np.ndarray, vehicles: RollVehicles, roll
                     "choose a shorter step")  # fmt: skip
 
 
-def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> tuple[FlightConditions, linear.LinearRun]:
+class StoredRun(NamedTuple):
+    """A batch's run on stored flight conditions: the conditions and the kernel's run."""
+
+    flight: FlightConditions
+    run: linear.LinearRun
+
+
+def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | None = None) -> StoredRun:
     """The flight conditions and the run of the batch on them (stored); `flight` may be given
     when already computed for its trajectory groups."""
     flight = flight_conditions(batch) if flight is None else flight
@@ -57,7 +65,7 @@ def run(batch: Batch, keep_history: bool = False, flight: FlightConditions | Non
     out = linear.integrate_linear(flight, vehicles, entry_state(batch), batch.config.numerics.linear_step_s,
                                   flight.max_q_time_s(), batch.config.classifier.lock_floor, keep_history)  # fmt: skip
     check_step(batch, stiffness, vehicles, out.max_roll_rate_rad_s)
-    return flight, out
+    return StoredRun(flight, out)
 
 
 def run_fused(batch: Batch) -> linear.LinearRun:
@@ -82,7 +90,7 @@ def fused(batch: Batch) -> bool:
 def outcomes(batch: Batch, flight: FlightConditions | None = None) -> pd.DataFrame:
     """The outcome table of every vehicle (tolerance.models.outcome.outcome_table): fused when
     no flight conditions are given and `fused` says so (the same figures to the bit)."""
-    out = run_fused(batch) if flight is None and fused(batch) else run(batch, flight=flight)[1]
+    out = run_fused(batch) if flight is None and fused(batch) else run(batch, flight=flight).run
     return outcome_table(batch, out.result)
 
 

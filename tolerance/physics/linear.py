@@ -48,6 +48,7 @@ from tolerance.physics.trajectory import FlightConditions
 BLOCK = 64  # vehicles a block: its workspace stays in the L1 cache (measured best of 32-256)
 # What a vehicle keeps of one time: the N_EQ coefficients of the equations (in the order
 # _coefficients gives them), p_cr (Eq. 18) and g_N per unit |delta| (Eq. 22).
+E_LIFT, E_STIFF, E_DAMP, E_TRIM_RE, E_TRIM_IM, E_ROLL, E_ROLL_DAMP, E_TORQUE = range(8)
 N_EQ = 8
 E_PCR, E_LOAD = N_EQ, N_EQ + 1
 N_COEF = N_EQ + 2
@@ -189,7 +190,8 @@ def _advance(x, j, now, f_mid, f_end, c, dt, tilted):
     coefficients at the end in now[:, j], for the next step. `tilted`: a constant where called
     (the block's vehicles have a tilt or unequal inertias, or none has)."""
     spin, h2, h6, inertia = c[K_SPIN, j], 0.5 * dt, dt / 6.0, _inertia(c, j, tilted)
-    start = (now[0, j], now[1, j], now[2, j], now[3, j], now[4, j], now[5, j], now[6, j], now[7, j])
+    start = (now[E_LIFT, j], now[E_STIFF, j], now[E_DAMP, j], now[E_TRIM_RE, j], now[E_TRIM_IM, j], now[E_ROLL, j],
+             now[E_ROLL_DAMP, j], now[E_TORQUE, j])  # fmt: skip
     mid, end = _coefficients(f_mid, c, j), _coefficients(f_end, c, j)
     y0, y1, y2, y3, y4 = x[X_DELTA_RE, j], x[X_DELTA_IM, j], x[X_OMEGA_RE, j], x[X_OMEGA_IM, j], x[X_P, j]
     a0, a1, a2, a3, a4 = _rates(y0, y1, y2, y3, y4, start, spin, inertia, tilted)

@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from tolerance.physics import observe, point_mass
-from tolerance.physics.block_kernels import block_kernel, inlined, ir_inlined, run_blocks
+from tolerance.physics.block_kernels import block_kernel, inlined, run_blocks
 from tolerance.physics.linear import (
     BLOCK,
     F_Q,
@@ -46,7 +46,7 @@ from tolerance.physics.linear import (
 from tolerance.physics.linear_constants import N_STATE, X_P, flight_fields
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.offset_frame import RollVehicles
-from tolerance.physics.point_mass import ALIVE, END, MID, S_COEFFICIENTS, S_Q, S_V, flat_index
+from tolerance.physics.point_mass import ALIVE, END, MID, S_COEFFICIENTS, S_Q, S_V, indexer
 from tolerance.physics.trajectory import PointMasses
 
 # Rows of a block's trajectory state (flat argument, point_mass.flat_index): point_mass's rows,
@@ -61,11 +61,7 @@ SLOTS = K_MAX + 1
 NEWEST = SLOTS + (N_SLOTS - 1) * N_FLIGHT
 N_TRAJ = SLOTS + N_SLOTS * N_FLIGHT
 
-
-
-@ir_inlined
-def _ix(o, row, j):
-    return flat_index(o, row, j, BLOCK)
+_ix = indexer(BLOCK)
 
 
 @inlined
