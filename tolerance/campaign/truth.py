@@ -139,8 +139,8 @@ def truth_tables(plan: TruthPlan, truth: pd.DataFrame, spec: CampaignSpec, model
             "n": strata.size, "truth_runs": plan.runs, "weight": strata.weight, "screen_n_lockin": plan.screen_lockins}  # fmt: skip
     for name, k in counts.items():
         high, low = (mf.estimate(strata.size, plan.runs, k, 1.0 - tail * share) for share in shares)
-        names = lt.event_columns(name)
-        overall |= {names["n"]: [k.sum()], names["p"]: [high["p"]], names["low"]: [low["low"]], names["high"]: [high["high"]]}
+        column = lt.event_columns(name)
+        overall |= {column["n"]: [k.sum()], column["p"]: [high["p"]], column["low"]: [low["low"]], column["high"]: [high["high"]]}
         rows |= count_columns(name, k, plan.runs, confidence)
     events = list(counts)
     return lt.stack([lt.rows("truth", overall, events), lt.rows("strata", rows, events)])

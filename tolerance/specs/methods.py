@@ -82,11 +82,6 @@ def as_method(design) -> Method:
     return facts
 
 
-def method_named(name: str) -> Method:
-    """The facts of the method `name` (one the campaign's validation accepted)."""
-    return METHODS[name]
-
-
 def method_of(campaign) -> Method:
     return METHODS[campaign.method]
 
