@@ -53,7 +53,15 @@ H_DOT, V_DOT, GAMMA_DOT = range(2 * N_SAMPLED, 2 * N_SAMPLED + 3)
 OLD_H, OLD_V, OLD_GAMMA, OLD_H_DOT, OLD_V_DOT, OLD_GAMMA_DOT, MACH_LO, MACH_HI = range(GAMMA_DOT + 1, GAMMA_DOT + 9)
 VALUES, SLOPES = MACH_HI + 1, MACH_HI + 1 + N_COEFFICIENTS
 ALIVE, AGAIN = SLOPES + N_COEFFICIENTS, SLOPES + N_COEFFICIENTS + 1
-N_ROWS = AGAIN + 1
+# A step's stages, made over the block one stage at a time (`step`): the stage's state, its cell
+# of the air table and the fraction of it (`air_position`), the table's four values there (loaded
+# in a loop of their own, `_load_air`), the rates of stages 2 and 3, and whether every stage so far
+# stayed in the kept Mach interval (1.0 / 0.0).
+STAGE_H, STAGE_V, STAGE_GAMMA, CELL, FRACTION = range(AGAIN + 1, AGAIN + 6)
+AIR = FRACTION + 1  # AIR + column of the air table (rho, the slope of ln rho, the speed of sound, its slope)
+N_AIR = 4
+K2_H, K2_V, K2_GAMMA, K3_H, K3_V, K3_GAMMA, INSIDE = range(AIR + N_AIR, AIR + N_AIR + 7)
+N_ROWS = INSIDE + 1
 
 
 @ir_inlined
@@ -88,18 +96,40 @@ def redo(work, o, m, row, block, members):
 
 
 @inlined
-def air_at(h, j, density, air, constants):
-    """(rho, speed of sound) of trajectory j at altitude h: the speed of sound linear between
-    the 10-ft points of `air`, and ln(rho) too, or from the trajectory's exponential
-    atmosphere (`density`), the end intervals extended."""
+def air_position(h, air, constants):
+    """(cell, f) of altitude h in the air table: its interval of 10-ft points as a float (the end
+    intervals extended; 0 for a NaN altitude) and the fraction f of it. A float, not an integer:
+    AVX2 has no vector conversion of doubles to 64-bit integers, and a loop that makes one runs
+    one lane at a time."""
     x = h * constants[C_AIR_PER_FT]  # in table steps from 0 ft: the same for a vehicle whatever its batch's table spans
-    i = min(max(int(np.floor(x) - constants[C_AIR_FIRST]), 0), air.shape[0] - 2)
-    f = x - (i + constants[C_AIR_FIRST])
+    cell = np.floor(x) - constants[C_AIR_FIRST]
+    cell = cell if cell > 0.0 else 0.0
+    top = air.shape[0] - 2.0
+    cell = cell if cell < top else top
+    return cell, x - (cell + constants[C_AIR_FIRST])
+
+
+@inlined
+def air_of(h, f, row, j, density):
+    """(rho, speed of sound) of trajectory j at altitude h, `row` the air table's row at its cell
+    (rho, the slope of ln rho, the speed of sound, its slope) and f the fraction of the cell: the
+    speed of sound linear between the 10-ft points, and ln(rho) too, or from the trajectory's
+    exponential atmosphere (`density`)."""
+    rho_at, log_rho_slope, sound_at, sound_slope = row
     if density is None:
-        rho = air[i, 0] * elementary.exp_small(f * air[i, 1])
+        rho = rho_at * elementary.exp_small(f * log_rho_slope)
     else:  # exponential atmospheres, one per trajectory
         rho = elementary.exp(density[j, 0] - h * density[j, 1])
-    return rho, air[i, 2] + f * air[i, 3]
+    return rho, sound_at + f * sound_slope
+
+
+@inlined
+def air_at(h, j, density, air, constants):
+    """(rho, speed of sound) of trajectory j at altitude h (air_position, air_of): for the code
+    that runs one vehicle at a time."""
+    cell, f = air_position(h, air, constants)
+    i = np.uint64(cell)
+    return air_of(h, f, (air[i, 0], air[i, 1], air[i, 2], air[i, 3]), j, density)
 
 
 @ir_inlined
@@ -140,45 +170,42 @@ def rates(h, v, gamma, drag, j, density, tables, nodes, cells, air, constants):
 
 
 @inlined
-def _rates_near(h, v, gamma, drag, j, density, air, constants, nodes, interval):
-    """`rates` with C_A from the interval (left node, right node, C_A at the left one, its
-    slope), and whether Mach is inside it (the same C_A as `rates` then, to the bit)."""
+def _rates_in(h, v, gamma, rho, sound, drag, constants, nodes, interval):
+    """`rates` with the air (rho, speed of sound) known and C_A from the interval (left node,
+    right node, C_A at the left one, its slope), and whether Mach is inside it (the same C_A as
+    `rates` then, to the bit)."""
     lo, hi, ca, slope = interval
-    rho, sound = air_at(h, j, density, air, constants)
     x = min(max(v / sound, nodes[0]), nodes[nodes.size - 1])
     a, b, c = rates_at(h, v, gamma, 0.5 * rho * v * v, ca + slope * (x - lo), drag, constants)
     return a, b, c, (x >= lo) & (x < hi)
 
 
 @inlined
-def advance(h, v, gamma, alive, a1, b1, c1, interval, drag, j, density, tables, nodes, cells, air, constants):
-    """One RK4 step (two samples) of trajectory j from (h, V, gamma), whose rates (a1, b1, c1)
-    the caller has: the new state, whether it is still above the end altitude, 1.0 or 0.0 (a
-    float, not a bool, for the kernels' stores), and whether its stages stayed in the interval
-    (1.0 or 0.0). With an interval the stages take C_A from it, and a step whose stages leave
-    it must be made again without (interval None): the vectorised step looks nothing up by
-    Mach. A finished trajectory (alive 0.0) keeps its state."""
+def _finish(h, v, gamma, alive, a1, b1, c1, a2, b2, c2, a3, b3, c3, a4, b4, c4, constants):
+    """RK4's new state from (h, V, gamma) and the rates of its four stages, and whether it is
+    still above the end altitude, 1.0 or 0.0 (a float, not a bool, for the kernels' stores). A
+    finished trajectory (alive 0.0) keeps its state."""
     step, end = 2.0 * constants[C_SAMPLE_STEP], constants[C_END]
-    if interval is None:
-        shared = (drag, j, density, tables, nodes, cells, air, constants)
-        a2, b2, c2 = rates(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
-        a3, b3, c3 = rates(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
-        a4, b4, c4 = rates(h + step * a3, v + step * b3, gamma + step * c3, *shared)
-        inside = True
-    else:
-        shared = (drag, j, density, air, constants, nodes, interval)
-        a2, b2, c2, in2 = _rates_near(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
-        a3, b3, c3, in3 = _rates_near(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
-        a4, b4, c4, in4 = _rates_near(h + step * a3, v + step * b3, gamma + step * c3, *shared)
-        inside = in2 & in3 & in4
     new_h, new_v = h + step / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4), v + step / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-    ok = 1.0 if inside else 0.0
     # a step faster than the energy allows (or not finite) is unstable (a vehicle of almost no
     # mass): its NaN carries on to the outcome rather than ending the trajectory where it began
     unstable = not (abs(new_v) <= constants[C_MAX_SPEED])
     if (alive > 0.0) & (unstable | (new_h > end)):
-        return (np.nan if unstable else new_h), new_v, gamma + step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), 1.0, ok
-    return h, v, gamma, 0.0, ok
+        return (np.nan if unstable else new_h), new_v, gamma + step / 6.0 * (c1 + 2.0 * c2 + 2.0 * c3 + c4), 1.0
+    return h, v, gamma, 0.0
+
+
+@inlined
+def advance(h, v, gamma, alive, a1, b1, c1, drag, j, density, tables, nodes, cells, air, constants):
+    """One RK4 step (two samples) of trajectory j from (h, V, gamma), whose rates (a1, b1, c1)
+    the caller has, C_A looked up by Mach at every stage (_finish's result): the step `step`
+    makes again, one vehicle at a time, where its stages left the kept Mach interval."""
+    step = 2.0 * constants[C_SAMPLE_STEP]
+    shared = (drag, j, density, tables, nodes, cells, air, constants)
+    a2, b2, c2 = rates(h + 0.5 * step * a1, v + 0.5 * step * b1, gamma + 0.5 * step * c1, *shared)
+    a3, b3, c3 = rates(h + 0.5 * step * a2, v + 0.5 * step * b2, gamma + 0.5 * step * c2, *shared)
+    a4, b4, c4 = rates(h + step * a3, v + step * b3, gamma + step * c3, *shared)
+    return _finish(h, v, gamma, alive, a1, b1, c1, a2, b2, c2, a3, b3, c3, a4, b4, c4, constants)
 
 
 @inlined
@@ -216,9 +243,10 @@ def sample(tw, o, lo, m, block, at, with_rates, again, drag, density, tables, no
     while Mach stays in it (the same value to the bit: the interval lookup is exact), the few
     that leave it looked up one at a time, their interval kept where with_rates."""
     n0, n_last = nodes[0], nodes[nodes.size - 1]
+    _load_air(tw, o, m, block, at + S_H, air, constants)
     for j in range(m):
         h, v = tw[_at(o, at + S_H, j, block)], tw[_at(o, at + S_V, j, block)]
-        rho, sound = air_at(h, lo + j, density, air, constants)
+        rho, sound = air_of(h, tw[_at(o, FRACTION, j, block)], _air_row(tw, o, j, block), lo + j, density)
         mach = v / sound
         x = min(max(mach, n0), n_last)  # as aero.mach_interval has it
         dx = x - tw[_at(o, MACH_LO, j, block)]
@@ -245,33 +273,100 @@ def sample(tw, o, lo, m, block, at, with_rates, again, drag, density, tables, no
 
 
 @inlined
+def _load_air(tw, o, m, block, row, air, constants):
+    """The air table's row at the altitude `row` of each of the block's m members into AIR + its
+    columns, their cells and fractions into CELL and FRACTION: the positions in one loop, which
+    vectorises, and the loads in a loop of their own (gathers, which on AVX2 go one lane at a
+    time, and which in a loop with the rest kept it from vectorising)."""
+    for j in range(m):
+        tw[_at(o, CELL, j, block)], tw[_at(o, FRACTION, j, block)] = air_position(tw[_at(o, row, j, block)], air, constants)
+    for j in range(m):
+        i = np.uint64(tw[_at(o, CELL, j, block)])
+        for c in range(N_AIR):
+            tw[_at(o, AIR + c, j, block)] = air[i, c]
+
+
+@inlined
+def _air_row(tw, o, j, block):
+    """Member j's row of the air table, as _load_air left it."""
+    return tw[_at(o, AIR, j, block)], tw[_at(o, AIR + 1, j, block)], tw[_at(o, AIR + 2, j, block)], tw[_at(o, AIR + 3, j, block)]
+
+
+@inlined
+def _set_stage(tw, o, j, block, h, v, gamma):
+    """Member j's state at the next stage of its step."""
+    tw[_at(o, STAGE_H, j, block)], tw[_at(o, STAGE_V, j, block)], tw[_at(o, STAGE_GAMMA, j, block)] = h, v, gamma
+
+
+@inlined
+def _old(tw, o, j, block):
+    """Member j's state and rates at its step's start (h, V, gamma, their rates)."""
+    return (tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_GAMMA, j, block)],
+            tw[_at(o, OLD_H_DOT, j, block)], tw[_at(o, OLD_V_DOT, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)])  # fmt: skip
+
+
+@inlined
+def _stage_rates(tw, o, lo, j, block, drag, density, nodes, constants):
+    """The rates at member j's stage state (_set_stage, its air from _load_air), C_A from its kept
+    Mach interval, and whether Mach stayed inside it (_rates_in)."""
+    h, v, gamma = tw[_at(o, STAGE_H, j, block)], tw[_at(o, STAGE_V, j, block)], tw[_at(o, STAGE_GAMMA, j, block)]
+    rho, sound = air_of(h, tw[_at(o, FRACTION, j, block)], _air_row(tw, o, j, block), lo + j, density)
+    interval = (tw[_at(o, MACH_LO, j, block)], tw[_at(o, MACH_HI, j, block)], tw[_at(o, VALUES, j, block)],
+                tw[_at(o, SLOPES, j, block)])  # fmt: skip
+    return _rates_in(h, v, gamma, rho, sound, drag[lo + j], constants, nodes, interval)
+
+
+@inlined
 def step(tw, o, lo, m, block, again, drag, density, tables, nodes, cells, air, constants):
     """One RK4 step of the block's trajectories from END: the new END (state, conditions,
-    rates) and the MID sample between (Hermite), ALIVE 0.0 for those that ended."""
-    for j in range(m):
+    rates) and the MID sample between (Hermite), ALIVE 0.0 for those that ended. The stages
+    go over the block one at a time, each with the air at its states loaded first (_load_air),
+    C_A from the kept Mach interval; a step whose stages leave it is made again, one vehicle
+    at a time, with C_A looked up (advance)."""
+    dt = 2.0 * constants[C_SAMPLE_STEP]
+    for j in range(m):  # the step's start kept, and stage 2's state
         h, v, gamma = tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)], tw[_at(o, END + S_GAMMA, j, block)]
         a1, b1, c1 = tw[_at(o, H_DOT, j, block)], tw[_at(o, V_DOT, j, block)], tw[_at(o, GAMMA_DOT, j, block)]
         tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_GAMMA, j, block)] = h, v, gamma
         tw[_at(o, OLD_H_DOT, j, block)], tw[_at(o, OLD_V_DOT, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)] = a1, b1, c1
-        interval = (tw[_at(o, MACH_LO, j, block)], tw[_at(o, MACH_HI, j, block)], tw[_at(o, VALUES, j, block)],
-                    tw[_at(o, SLOPES, j, block)])  # fmt: skip
-        new_h, new_v, new_gamma, alive, inside = advance(h, v, gamma, tw[_at(o, ALIVE, j, block)], a1, b1, c1, interval,
-                                                         drag[lo + j], lo + j, density, tables, nodes, cells, air, constants)  # fmt: skip
-        if inside > 0.0:
+        _set_stage(tw, o, j, block, h + 0.5 * dt * a1, v + 0.5 * dt * b1, gamma + 0.5 * dt * c1)
+    _load_air(tw, o, m, block, STAGE_H, air, constants)
+    for j in range(m):  # stage 2, and stage 3's state
+        a2, b2, c2, inside = _stage_rates(tw, o, lo, j, block, drag, density, nodes, constants)
+        tw[_at(o, K2_H, j, block)], tw[_at(o, K2_V, j, block)], tw[_at(o, K2_GAMMA, j, block)] = a2, b2, c2
+        tw[_at(o, INSIDE, j, block)] = 1.0 if inside else 0.0
+        h, v, gamma, _, _, _ = _old(tw, o, j, block)
+        _set_stage(tw, o, j, block, h + 0.5 * dt * a2, v + 0.5 * dt * b2, gamma + 0.5 * dt * c2)
+    _load_air(tw, o, m, block, STAGE_H, air, constants)
+    for j in range(m):  # stage 3, and stage 4's state
+        a3, b3, c3, inside = _stage_rates(tw, o, lo, j, block, drag, density, nodes, constants)
+        tw[_at(o, K3_H, j, block)], tw[_at(o, K3_V, j, block)], tw[_at(o, K3_GAMMA, j, block)] = a3, b3, c3
+        if not inside:
+            tw[_at(o, INSIDE, j, block)] = 0.0
+        h, v, gamma, _, _, _ = _old(tw, o, j, block)
+        _set_stage(tw, o, j, block, h + dt * a3, v + dt * b3, gamma + dt * c3)
+    _load_air(tw, o, m, block, STAGE_H, air, constants)
+    for j in range(m):  # stage 4, and the step's end where every stage stayed in the Mach interval
+        a4, b4, c4, inside = _stage_rates(tw, o, lo, j, block, drag, density, nodes, constants)
+        inside &= tw[_at(o, INSIDE, j, block)] > 0.0
+        h, v, gamma, a1, b1, c1 = _old(tw, o, j, block)
+        new_h, new_v, new_gamma, alive = _finish(
+            h, v, gamma, tw[_at(o, ALIVE, j, block)], a1, b1, c1,
+            tw[_at(o, K2_H, j, block)], tw[_at(o, K2_V, j, block)], tw[_at(o, K2_GAMMA, j, block)],
+            tw[_at(o, K3_H, j, block)], tw[_at(o, K3_V, j, block)], tw[_at(o, K3_GAMMA, j, block)], a4, b4, c4, constants,
+        )  # fmt: skip
+        if inside:
             tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
             tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
-        tw[_at(o, AGAIN, j, block)] = 1.0 - inside
+        tw[_at(o, AGAIN, j, block)] = 0.0 if inside else 1.0
     for t in range(redo(tw, o, m, AGAIN, block, again)):  # steps whose stages left the Mach interval
         j = again[t]
-        new_h, new_v, new_gamma, alive, _ = advance(
-            tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)],
-            tw[_at(o, OLD_H_DOT, j, block)], tw[_at(o, OLD_V_DOT, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)], None,
-            drag[lo + j], lo + j, density, tables, nodes, cells, air, constants,
-        )  # fmt: skip
+        h, v, gamma, a1, b1, c1 = _old(tw, o, j, block)
+        new_h, new_v, new_gamma, alive = advance(h, v, gamma, tw[_at(o, ALIVE, j, block)], a1, b1, c1, drag[lo + j], lo + j,
+                                                 density, tables, nodes, cells, air, constants)  # fmt: skip
         tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
         tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
     sample(tw, o, lo, m, block, np.int64(END), np.bool_(True), again, drag, density, tables, nodes, cells, air, constants)
-    dt = 2.0 * constants[C_SAMPLE_STEP]
     for j in range(m):
         tw[_at(o, MID + S_H, j, block)] = hermite_middle(tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_H_DOT, j, block)],
                                                          tw[_at(o, END + S_H, j, block)], tw[_at(o, H_DOT, j, block)], dt)

@@ -94,7 +94,7 @@ N_WORK = LAST + 1
 TABLE_MARGIN_FT = 20000.0  # the atmosphere is tabulated this far below the ground and above the entry
 TABLE_STEP_FT = 10.0  # tolerance.physics.atmosphere.tabulate_atmosphere's step
 BLOCK = 64  # trajectories per block of the stored kernel
-SPEED_MARGIN = 1.01  # a step to more than this times the speed bound is unstable (point_mass.advance)
+SPEED_MARGIN = 1.01  # a step to more than this times the speed bound is unstable (point_mass._finish)
 
 
 _ix = indexer(BLOCK)
