@@ -38,7 +38,7 @@ from tolerance.models.linear import entry_state
 from tolerance.models.outcome import outcome_table
 from tolerance.physics import linear
 from tolerance.physics.incidence import turn_rate
-from tolerance.physics.linear import BLOCK, _at, _coefficients
+from tolerance.physics.linear import BLOCK, N_WORK, ROW, W_CONST, _at, _coefficients
 from tolerance.physics.linear_constants import F_NORMAL, F_PCR, K_LOAD, K_PCR, K_SPIN, X_DELTA_IM, X_DELTA_RE, X_OMEGA_IM, X_OMEGA_RE, X_P, entry_rows, vehicle_constants  # fmt: skip
 from tolerance.physics.observe import RollResult, new_observations, observe_step
 from tolerance.specs import VehicleConfig, load
@@ -185,7 +185,10 @@ def _kernel(table, sample_dt, h, n_steps, max_q_step, const, state, lock_floor, 
         x = np.empty((5, BLOCK))
         past = np.zeros((4, BLOCK))  # p one and two steps back, s one and two steps back (weight 0 at first)
         ob = np.empty((obs.shape[0], BLOCK))
+        w = np.empty(N_WORK * ROW)  # the block's constants where linear._coefficients reads them
         for j in range(m):
+            for r in range(const.shape[0]):
+                w[(W_CONST + r) * ROW + j] = const[r, lo + j]
             for r in range(5):
                 x[r, j] = state[r, lo + j]
             for r in range(obs.shape[0]):
@@ -209,7 +212,7 @@ def _kernel(table, sample_dt, h, n_steps, max_q_step, const, state, lock_floor, 
                 pb = y[4] + wb1 * (y[4] - p1) + wb2 * (y[4] - 2.0 * p1 + p2)
                 sa = s + wa1 * (s - s1) + wa2 * (s - 2.0 * s1 + s2)
                 sb = s + wb1 * (s - s1) + wb2 * (s - 2.0 * s1 + s2)
-                new = _step(y, _coefficients(fa, const, lo + j), _coefficients(fb, const, lo + j), pa, pb, sa, sb,
+                new = _step(y, _coefficients(fa, w, 0, j), _coefficients(fb, w, 0, j), pa, pb, sa, sb,
                             const[K_SPIN, lo + j], h)  # fmt: skip
                 past[0, j], past[1, j], past[2, j], past[3, j] = y[4], p1, s, s1
                 x[X_DELTA_RE, j], x[X_DELTA_IM, j], x[X_OMEGA_RE, j], x[X_OMEGA_IM, j], x[X_P, j] = new

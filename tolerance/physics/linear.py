@@ -30,10 +30,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 
-from tolerance.physics.block_kernels import block_kernel, run_blocks
-from tolerance.physics.incidence import tangential_turn
+from tolerance.physics.block_kernels import block_kernel, ir_inlined, run_blocks
+from tolerance.physics.linear_equations import inlined, rates
 from tolerance.physics.linear_constants import (  # fmt: skip
     F_AXIAL, F_DAMP, F_LIFT, F_NORMAL, F_PCR, F_Q, F_ROLL_DAMP, F_ROLL_TORQUE, F_STIFF, K_AXIAL, K_DAMP, K_DET, K_DJ,
     K_LIFT, K_LOAD, K_MOMENT, K_PCR, K_PITCH, K_RHO, K_ROLL, K_ROLL_DAMP, K_ROLL_DJ, K_ROLL_TORQUE, K_ROLL_XY, K_ROLL_XZ,
@@ -43,6 +42,7 @@ from tolerance.physics.linear_constants import (  # fmt: skip
 )
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
 from tolerance.physics.offset_frame import RollVehicles
+from tolerance.physics.point_mass import indexer
 from tolerance.physics.trajectory import FlightConditions
 
 BLOCK = 64  # vehicles a block: its workspace stays in the L1 cache (measured best of 32-256)
@@ -52,9 +52,11 @@ E_LIFT, E_STIFF, E_DAMP, E_TRIM_RE, E_TRIM_IM, E_ROLL, E_ROLL_DAMP, E_TORQUE = r
 N_EQ = 8
 E_PCR, E_LOAD = N_EQ, N_EQ + 1
 N_COEF = N_EQ + 2
-# Rows of a block's workspace (N_WORK, BLOCK): constants, state, observations, coefficients
-# at a step's start, flight conditions at its middle and end, p_i, last and max-q steps,
-# largest |p|.
+# Rows of a block's workspace, a flat argument of the kernels indexed by _ix (point_mass.flat_index:
+# rows a constant distance apart, so that the loops over vehicles vectorise without run-time
+# tests of overlap): constants, state, observations, coefficients at a step's start, flight
+# conditions at its middle and end (gathered, when the block's vehicles have trajectories of their
+# own), p_i, last and max-q steps, largest |p|.
 W_CONST = 0
 W_STATE = W_CONST + N_CONST
 W_OBS = W_STATE + N_STATE
@@ -73,11 +75,13 @@ RK4_LIMIT = 2.78
 # supercritical roll-up of the reference vehicle reaches 1.6 p_cr at max q.
 SPIN_MARGIN = 2.0
 
+# A row's length in the workspace: BLOCK and a cache line more, so that rows eight apart are not
+# 4 KB apart (a load then waits on an earlier store to the other: 4K aliasing).
+ROW = BLOCK + 8
+_ix = indexer(ROW)
 
 
 
-# The kernel's helpers: compiled into it (no wrapper for Python), with contraction of a * b + c.
-inlined = njit(forceinline=True, no_cpython_wrapper=True, error_model="numpy", fastmath={"contract"})
 
 
 @inlined
@@ -101,223 +105,218 @@ def _at(table, g, t, sample_dt):
 
 
 @inlined
-def _gather(table, traj, t, sample_dt, m, out):
-    """The flight conditions of a block's first m vehicles, each on its own trajectory, at time
-    t into the rows of out (N_FLIGHT, BLOCK)."""
+def _gather(w, o, table, traj, t, sample_dt, m, rows):
+    """The flight conditions of a block's first m vehicles, each on its own trajectory
+    (traj[j]), at time t into its rows `rows` (W_MID or W_END) + F_*."""
     for j in range(m):
         f = _at(table, traj[j], t, sample_dt)
         for r in range(N_FLIGHT):
-            out[r, j] = f[r]
+            w[_ix(o, rows + r, j)] = f[r]
 
 
 @inlined
-def _column(out, j):
-    """Column j of the gathered flight conditions, as _at gives them."""
-    return out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j], out[6, j], out[7, j], out[8, j]
+def _column(w, o, j, rows):
+    """Vehicle j's gathered flight conditions (rows W_MID or W_END), as _at gives them."""
+    return (w[_ix(o, rows, j)], w[_ix(o, rows + 1, j)], w[_ix(o, rows + 2, j)], w[_ix(o, rows + 3, j)],
+            w[_ix(o, rows + 4, j)], w[_ix(o, rows + 5, j)], w[_ix(o, rows + 6, j)], w[_ix(o, rows + 7, j)],
+            w[_ix(o, rows + 8, j)])  # fmt: skip
+
+
+@ir_inlined
+def _k(w, o, j, row):
+    """Vehicle j's constant K_* `row`."""
+    return w[_ix(o, W_CONST + row, j)]
 
 
 @inlined
-def _coefficients(f, c, j):
+def _coefficients(f, w, o, j):
     """(a, C_m_alpha / I', C_mq (d/2V) / I', Re and Im of the trim moment / I', roll torque per
     unit alpha / I_x, roll damping / I_x, roll torque at p = 0 / I_x) of vehicle j, from flight
-    conditions f (F_*) and its constants c[:, j]."""
+    conditions f (F_*) and its constants (rows W_CONST + K_*)."""
     q = f[F_Q]
     return (
-        f[F_LIFT] * c[K_LIFT, j],
-        f[F_STIFF] * c[K_MOMENT, j],
-        f[F_DAMP] * c[K_DAMP, j],
-        f[F_AXIAL] * c[K_AXIAL, j] + q * c[K_YAW, j],
-        q * c[K_PITCH, j],
-        f[F_NORMAL] * c[K_ROLL, j],
-        f[F_ROLL_DAMP] * c[K_ROLL_DAMP, j],
-        f[F_ROLL_TORQUE] * c[K_ROLL_TORQUE, j],
+        f[F_LIFT] * _k(w, o, j, K_LIFT),
+        f[F_STIFF] * _k(w, o, j, K_MOMENT),
+        f[F_DAMP] * _k(w, o, j, K_DAMP),
+        f[F_AXIAL] * _k(w, o, j, K_AXIAL) + q * _k(w, o, j, K_YAW),
+        q * _k(w, o, j, K_PITCH),
+        f[F_NORMAL] * _k(w, o, j, K_ROLL),
+        f[F_ROLL_DAMP] * _k(w, o, j, K_ROLL_DAMP),
+        f[F_ROLL_TORQUE] * _k(w, o, j, K_ROLL_TORQUE),
     )
 
 
 @inlined
-def _observed(f, c, j):
+def _observed(f, w, o, j):
     """(p_cr (Eq. 18), g_N per unit |delta| (Eq. 22)) of vehicle j."""
-    return f[F_PCR] * c[K_PCR, j], f[F_NORMAL] * c[K_LOAD, j]
+    return f[F_PCR] * _k(w, o, j, K_PCR), f[F_NORMAL] * _k(w, o, j, K_LOAD)
 
 
 @inlined
-def _store(e, j, coefficients, observed):
-    """Keep vehicle j's coefficients and observed factors in column j of e (N_COEF, BLOCK)."""
+def _store(w, o, j, coefficients, observed):
+    """Keep vehicle j's coefficients and observed factors in its rows W_NOW + E_*."""
     for r in range(N_EQ):
-        e[r, j] = coefficients[r]
-    e[E_PCR, j], e[E_LOAD, j] = observed
+        w[_ix(o, W_NOW + r, j)] = coefficients[r]
+    w[_ix(o, W_NOW + E_PCR, j)], w[_ix(o, W_NOW + E_LOAD, j)] = observed
 
 
 @inlined
-def _rates(dr, di, wr, wi, p, coefficients, spin, inertia, tilted):
-    """d/dt of (Re delta, Im delta, Re Omega, Im Omega, p); with `tilted` (a constant where it is
-    called) the terms of a tilt and unequal inertias, constants `inertia` (K_DJ .. K_ROLL_YZ)."""
-    a, stiff, damp, trim_re, trim_im, roll, roll_damp, torque = coefficients
-    turn_re, turn_im = tangential_turn(dr, di, wr, wi)  # Eq. L12: the total incidence's kinematics
-    d_re, d_im = -a * dr + p * di + wr + turn_re, -a * di - p * dr + wi + turn_im
-    w_re = trim_re + stiff * dr + damp * wr + p * spin * wi
-    w_im = trim_im + stiff * di + damp * wi - p * spin * wr
-    p_dot = roll * di + roll_damp * p + torque
-    if not tilted:
-        return d_re, d_im, w_re, w_im, p_dot
-    dj, rho, det, tilt_y, tilt_z, roll_xy, roll_xz, roll_dj, roll_yz = inertia
-    # Eq. L11 less its Omega_dot term: p Re(P* Omega) - Re(Q Omega*^2), over I_x
-    p_dot += p * (roll_xy * wr + roll_xz * wi) - roll_dj * wr * wi + roll_yz * (wi * wi - wr * wr)
-    # Eq. L9: the parametric term p Q Omega* / I, the body-fixed inertial moment -P p^2 / I and
-    # the products' share of the roll acceleration, i P p_dot / I
-    pp = p * p
-    w_re += p * (rho * wr + dj * wi) - tilt_y * pp - tilt_z * p_dot
-    w_im += p * (dj * wr - rho * wi) - tilt_z * pp + tilt_y * p_dot
-    # Eq. L10: the inverse transverse tensor, I (1 + d)^-1 = (1 - d) / (1 - |Q / I|^2)
-    w_re, w_im = ((1.0 + dj) * w_re - rho * w_im) * det, ((1.0 - dj) * w_im - rho * w_re) * det
-    # Eq. L11's Im(P* Omega_dot) / I_x (the coupling, second order in P, closed here)
-    return d_re, d_im, w_re, w_im, p_dot + roll_xy * w_im - roll_xz * w_re
-
-
-@inlined
-def _inertia(c, j, tilted):
+def _inertia(w, o, j, tilted):
     """Vehicle j's constants K_DJ .. K_ROLL_YZ, read only where `tilted`."""
     if not tilted:
         return 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    return (c[K_DJ, j], c[K_RHO, j], c[K_DET, j], c[K_TILT_Y, j], c[K_TILT_Z, j], c[K_ROLL_XY, j], c[K_ROLL_XZ, j],
-            c[K_ROLL_DJ, j], c[K_ROLL_YZ, j])  # fmt: skip
+    return (_k(w, o, j, K_DJ), _k(w, o, j, K_RHO), _k(w, o, j, K_DET), _k(w, o, j, K_TILT_Y), _k(w, o, j, K_TILT_Z),
+            _k(w, o, j, K_ROLL_XY), _k(w, o, j, K_ROLL_XZ), _k(w, o, j, K_ROLL_DJ), _k(w, o, j, K_ROLL_YZ))  # fmt: skip
 
 
 @inlined
-def _advance(x, j, now, f_mid, f_end, c, dt, tilted):
-    """One RK4 step of vehicle j's state x[:, j]: the coefficients at the step's start in
-    now[:, j], the flight conditions at its middle and end f_mid, f_end (F_*). Leaves the
-    coefficients at the end in now[:, j], for the next step. `tilted`: a constant where called
-    (the block's vehicles have a tilt or unequal inertias, or none has)."""
-    spin, h2, h6, inertia = c[K_SPIN, j], 0.5 * dt, dt / 6.0, _inertia(c, j, tilted)
-    start = (now[E_LIFT, j], now[E_STIFF, j], now[E_DAMP, j], now[E_TRIM_RE, j], now[E_TRIM_IM, j], now[E_ROLL, j],
-             now[E_ROLL_DAMP, j], now[E_TORQUE, j])  # fmt: skip
-    mid, end = _coefficients(f_mid, c, j), _coefficients(f_end, c, j)
-    y0, y1, y2, y3, y4 = x[X_DELTA_RE, j], x[X_DELTA_IM, j], x[X_OMEGA_RE, j], x[X_OMEGA_IM, j], x[X_P, j]
-    a0, a1, a2, a3, a4 = _rates(y0, y1, y2, y3, y4, start, spin, inertia, tilted)
-    b0, b1, b2, b3, b4 = _rates(y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2, y3 + h2 * a3, y4 + h2 * a4, mid, spin, inertia, tilted)
-    e0, e1, e2, e3, e4 = _rates(y0 + h2 * b0, y1 + h2 * b1, y2 + h2 * b2, y3 + h2 * b3, y4 + h2 * b4, mid, spin, inertia, tilted)
-    f0, f1, f2, f3, f4 = _rates(y0 + dt * e0, y1 + dt * e1, y2 + dt * e2, y3 + dt * e3, y4 + dt * e4, end, spin, inertia, tilted)
-    x[X_DELTA_RE, j] = y0 + h6 * (a0 + 2.0 * (b0 + e0) + f0)
-    x[X_DELTA_IM, j] = y1 + h6 * (a1 + 2.0 * (b1 + e1) + f1)
-    x[X_OMEGA_RE, j] = y2 + h6 * (a2 + 2.0 * (b2 + e2) + f2)
-    x[X_OMEGA_IM, j] = y3 + h6 * (a3 + 2.0 * (b3 + e3) + f3)
-    x[X_P, j] = y4 + h6 * (a4 + 2.0 * (b4 + e4) + f4)
-    _store(now, j, end, _observed(f_end, c, j))
+def _x(o, j, row):
+    """Index of vehicle j's state X_* `row`."""
+    return _ix(o, W_STATE + row, j)
 
 
 @inlined
-def _advance_same(x, m, now, f_mid, f_end, c, dt, tilted):
+def _advance(w, o, j, f_mid, f_end, dt, tilted):
+    """One RK4 step of vehicle j's state (rows W_STATE + X_*): the coefficients at the step's
+    start in its rows W_NOW, the flight conditions at its middle and end f_mid, f_end (F_*).
+    Leaves the coefficients at the end in W_NOW, for the next step. `tilted`: a constant where
+    called (the block's vehicles have a tilt or unequal inertias, or none has)."""
+    spin, h2, h6, inertia = _k(w, o, j, K_SPIN), 0.5 * dt, dt / 6.0, _inertia(w, o, j, tilted)
+    start = (w[_ix(o, W_NOW + E_LIFT, j)], w[_ix(o, W_NOW + E_STIFF, j)], w[_ix(o, W_NOW + E_DAMP, j)],
+             w[_ix(o, W_NOW + E_TRIM_RE, j)], w[_ix(o, W_NOW + E_TRIM_IM, j)], w[_ix(o, W_NOW + E_ROLL, j)],
+             w[_ix(o, W_NOW + E_ROLL_DAMP, j)], w[_ix(o, W_NOW + E_TORQUE, j)])  # fmt: skip
+    mid, end = _coefficients(f_mid, w, o, j), _coefficients(f_end, w, o, j)
+    y0, y1, y2 = w[_x(o, j, X_DELTA_RE)], w[_x(o, j, X_DELTA_IM)], w[_x(o, j, X_OMEGA_RE)]
+    y3, y4 = w[_x(o, j, X_OMEGA_IM)], w[_x(o, j, X_P)]
+    a0, a1, a2, a3, a4 = rates(y0, y1, y2, y3, y4, start, spin, inertia, tilted)
+    b0, b1, b2, b3, b4 = rates(y0 + h2 * a0, y1 + h2 * a1, y2 + h2 * a2, y3 + h2 * a3, y4 + h2 * a4, mid, spin, inertia, tilted)
+    e0, e1, e2, e3, e4 = rates(y0 + h2 * b0, y1 + h2 * b1, y2 + h2 * b2, y3 + h2 * b3, y4 + h2 * b4, mid, spin, inertia, tilted)
+    f0, f1, f2, f3, f4 = rates(y0 + dt * e0, y1 + dt * e1, y2 + dt * e2, y3 + dt * e3, y4 + dt * e4, end, spin, inertia, tilted)
+    w[_x(o, j, X_DELTA_RE)] = y0 + h6 * (a0 + 2.0 * (b0 + e0) + f0)
+    w[_x(o, j, X_DELTA_IM)] = y1 + h6 * (a1 + 2.0 * (b1 + e1) + f1)
+    w[_x(o, j, X_OMEGA_RE)] = y2 + h6 * (a2 + 2.0 * (b2 + e2) + f2)
+    w[_x(o, j, X_OMEGA_IM)] = y3 + h6 * (a3 + 2.0 * (b3 + e3) + f3)
+    w[_x(o, j, X_P)] = y4 + h6 * (a4 + 2.0 * (b4 + e4) + f4)
+    _store(w, o, j, end, _observed(f_end, w, o, j))
+
+
+@inlined
+def _advance_same(w, o, m, f_mid, f_end, dt, tilted):
     """_advance for the block's first m vehicles, on the same flight conditions."""
     for j in range(m):
-        _advance(x, j, now, f_mid, f_end, c, dt, tilted)
+        _advance(w, o, j, f_mid, f_end, dt, tilted)
 
 
 @inlined
-def _advance_gathered(x, m, now, f_mid, f_end, c, dt, tilted):
+def _advance_gathered(w, o, m, dt, tilted):
     """_advance for the block's first m vehicles, each on its gathered flight conditions (_gather)."""
     for j in range(m):
-        _advance(x, j, now, _column(f_mid, j), _column(f_end, j), c, dt, tilted)
+        _advance(w, o, j, _column(w, o, j, W_MID), _column(w, o, j, W_END), dt, tilted)
 
 
 @inlined
-def block_tilted(c, m):
+def block_tilted(w, o, m):
     """Whether any of a block's first m vehicles has a tilt or unequal inertias (K_TILTED)."""
     tilted = False
     for j in range(m):
-        tilted |= c[K_TILTED, j] > 0.0
+        tilted |= _k(w, o, j, K_TILTED) > 0.0
     return tilted
 
 
 @inlined
-def _load(x, j, e, running):
+def _load(w, o, j, running):
     """g_N from the actual incidence (Eq. 22) of vehicle j; 0 once its run has ended (running
     False), so that nothing after the end counts."""
-    return e[E_LOAD, j] * np.sqrt(x[X_DELTA_RE, j] * x[X_DELTA_RE, j] + x[X_DELTA_IM, j] * x[X_DELTA_IM, j]) if running else 0.0
+    dr, di = w[_x(o, j, X_DELTA_RE)], w[_x(o, j, X_DELTA_IM)]
+    return w[_ix(o, W_NOW + E_LOAD, j)] * np.sqrt(dr * dr + di * di) if running else 0.0
 
 
 @inlined
-def _observe(ob, j, k, max_q_step, x, now, p0, last, top, lock_floor):
-    """Fold step k of vehicle j into its observations, and its |p| into top[j] (the largest
-    roll rate of its run, for the stability check)."""
-    running = k <= last[j]
-    observe_step(ob, j, k, max_q_step, x[X_P, j], p0[j], now[E_PCR, j], _load(x, j, now, running), lock_floor)
-    top[j] = max(top[j], abs(x[X_P, j])) if running else top[j]
+def _observe(w, o, j, k, max_q_step, lock_floor):
+    """Fold step k of vehicle j into its observations (rows W_OBS), and its |p| into W_TOP (the
+    largest roll rate of its run, for the stability check)."""
+    running = k <= w[_ix(o, W_LAST, j)]
+    p = w[_x(o, j, X_P)]
+    observe_step(w, (o + W_OBS * ROW + j, ROW), k, max_q_step, p, w[_ix(o, W_P0, j)], w[_ix(o, W_NOW + E_PCR, j)],
+                 _load(w, o, j, running), lock_floor)  # fmt: skip
+    # no store under a condition: |p| >= 0 = the largest |p|'s start, so a run that has ended adds 0
+    w[_ix(o, W_TOP, j)] = max(w[_ix(o, W_TOP, j)], abs(p) if running else 0.0)
+
+
+@inlined
+def enter(w, o, j, vehicle, const, state, obs):
+    """Vehicle `vehicle`'s constants, entry state and observations into member j's rows, its
+    largest |p| so far 0."""
+    # by loops: a slice assignment compiles numba's shape-mismatch message (1.8 s cold)
+    for r in range(N_CONST):
+        w[_ix(o, W_CONST + r, j)] = const[r, vehicle]
+    for r in range(N_STATE):
+        w[_x(o, j, r)] = state[r, vehicle]
+    for r in range(N_OBS):
+        w[_ix(o, W_OBS + r, j)] = obs[r, vehicle]
+    w[_ix(o, W_P0, j)], w[_ix(o, W_TOP, j)] = state[X_P, vehicle], 0.0
 
 
 @block_kernel(fastmath={"contract"})
 def _linear_kernel(
-    first, stop, table, sample_dt, dt, traj, order, last_step, max_q_step, const, state, lock_floor, obs, max_roll_rate,
+    first, stop, table, sample_dt, dt, traj, order, last_step, max_q_step, const, state, lock_floor, w, obs, max_roll_rate,
     history,
 ):  # fmt: skip
     """The vehicles order[b BLOCK : (b + 1) BLOCK] of the blocks b in [first, stop). state :
-    (5, n) rows Re delta, Im delta, Re Omega, Im Omega, p at entry; history :
-    (n, n_steps + 1, N_HIST) every step (columns H_*), or empty.
-
-    A block's vehicles live in the rows of one workspace of BLOCK columns: every access in the
-    loops over j is then a constant distance from every other, so that the compiler proves
-    them independent and vectorises without runtime alias checks. (Contracting a * b + c into
-    one rounding is the only licence taken with floating point.)"""
+    (5, n) rows Re delta, Im delta, Re Omega, Im Omega, p at entry; w : (n_blocks N_WORK ROW,)
+    the blocks' rows (W_*); history : (n, n_steps + 1, N_HIST) every step (columns H_*), or empty.
+    (Contracting a * b + c into one rounding is the only licence taken with floating point.)"""
     keep = history.shape[0] == order.size
     for b in range(first, stop):
+        o = b * N_WORK * ROW
         vs = order[b * BLOCK : min((b + 1) * BLOCK, order.size)]
         m = vs.size
-        work = np.zeros((N_WORK, BLOCK))
-        c, x, ob = work[W_CONST : W_CONST + N_CONST], work[W_STATE : W_STATE + N_STATE], work[W_OBS : W_OBS + N_OBS]
-        now, f_mid, f_end = work[W_NOW : W_NOW + N_COEF], work[W_MID : W_MID + N_FLIGHT], work[W_END : W_END + N_FLIGHT]
-        p0, last, mqs, top = work[W_P0], work[W_LAST], work[W_MAX_Q], work[W_TOP]
         tr = np.empty(m, dtype=np.int64)
         for j in range(m):
-            tr[j], last[j], mqs[j] = traj[vs[j]], last_step[vs[j]], max_q_step[vs[j]]
-            # by loops: a slice assignment compiles numba's shape-mismatch message (1.8 s cold)
-            for r in range(N_CONST):
-                c[r, j] = const[r, vs[j]]
-            for r in range(N_STATE):
-                x[r, j] = state[r, vs[j]]
-            for r in range(N_OBS):
-                ob[r, j] = obs[r, vs[j]]
-            p0[j] = x[X_P, j]
-        same, tilted = np.all(tr == tr[0]), block_tilted(c, m)
-        lo_q, hi_q, n_steps = int(mqs[:m].min()), int(mqs[:m].max()), int(last[:m].max())
-        _gather(table, tr, 0.0, sample_dt, m, f_end)
+            tr[j] = traj[vs[j]]
+            enter(w, o, j, vs[j], const, state, obs)
+            w[_ix(o, W_LAST, j)], w[_ix(o, W_MAX_Q, j)] = last_step[vs[j]], max_q_step[vs[j]]
+        same, tilted = np.all(tr == tr[0]), block_tilted(w, o, m)
+        lo_q, hi_q, n_steps = int(max_q_step[vs].min()), int(max_q_step[vs].max()), int(last_step[vs].max())
+        _gather(w, o, table, tr, 0.0, sample_dt, m, W_END)
         for j in range(m):
-            f = _column(f_end, j)
-            _store(now, j, _coefficients(f, c, j), _observed(f, c, j))
+            f = _column(w, o, j, W_END)
+            _store(w, o, j, _coefficients(f, w, o, j), _observed(f, w, o, j))
         for k in range(n_steps + 1):
             if lo_q == hi_q or k < lo_q or k > hi_q:
                 # every vehicle on the same side of its max-q step: one step number for all,
                 # so that observe_step's branch is the same across the loop
                 mq = hi_q if k <= hi_q else lo_q
                 for j in range(m):
-                    _observe(ob, j, k, mq, x, now, p0, last, top, lock_floor)
+                    _observe(w, o, j, k, mq, lock_floor)
             else:
                 for j in range(m):
-                    _observe(ob, j, k, mqs[j], x, now, p0, last, top, lock_floor)
+                    _observe(w, o, j, k, w[_ix(o, W_MAX_Q, j)], lock_floor)
             if keep:
                 for j in range(m):
                     row = history[vs[j], k]
-                    row[H_P], row[H_BETA], row[H_ALPHA] = x[X_P, j], x[X_DELTA_RE, j], x[X_DELTA_IM, j]
-                    row[H_PCR], row[H_LOAD] = now[E_PCR, j], _load(x, j, now, k <= last[j])
+                    row[H_P], row[H_BETA], row[H_ALPHA] = w[_x(o, j, X_P)], w[_x(o, j, X_DELTA_RE)], w[_x(o, j, X_DELTA_IM)]
+                    row[H_PCR], row[H_LOAD] = w[_ix(o, W_NOW + E_PCR, j)], _load(w, o, j, k <= w[_ix(o, W_LAST, j)])
             if k == n_steps:
                 break
             # a literal `tilted`: the block's loop compiled with or without the inertial terms
             if same:  # one trajectory: its conditions read once, the same for every vehicle
                 mid, end = _at(table, tr[0], (k + 0.5) * dt, sample_dt), _at(table, tr[0], (k + 1.0) * dt, sample_dt)
                 if tilted:
-                    _advance_same(x, m, now, mid, end, c, dt, True)
+                    _advance_same(w, o, m, mid, end, dt, True)
                 else:
-                    _advance_same(x, m, now, mid, end, c, dt, False)
+                    _advance_same(w, o, m, mid, end, dt, False)
             else:
-                _gather(table, tr, (k + 0.5) * dt, sample_dt, m, f_mid)
-                _gather(table, tr, (k + 1.0) * dt, sample_dt, m, f_end)
+                _gather(w, o, table, tr, (k + 0.5) * dt, sample_dt, m, W_MID)
+                _gather(w, o, table, tr, (k + 1.0) * dt, sample_dt, m, W_END)
                 if tilted:
-                    _advance_gathered(x, m, now, f_mid, f_end, c, dt, True)
+                    _advance_gathered(w, o, m, dt, True)
                 else:
-                    _advance_gathered(x, m, now, f_mid, f_end, c, dt, False)
+                    _advance_gathered(w, o, m, dt, False)
         for j in range(m):
             for r in range(N_OBS):
-                obs[r, vs[j]] = ob[r, j]
-            max_roll_rate[vs[j]] = top[j]
+                obs[r, vs[j]] = w[_ix(o, W_OBS + r, j)]
+            max_roll_rate[vs[j]] = w[_ix(o, W_TOP, j)]
 
 
 @dataclass(frozen=True)
@@ -354,9 +353,10 @@ def integrate_linear(
     history = np.zeros((n, int(last_step.max()) + 1, N_HIST) if keep_history else (0, 0, N_HIST))
     obs, top = new_observations(n), np.zeros(n)
     order = np.argsort(traj, kind="stable")  # neighbours in a block read the same trajectory rows
-    run_blocks(_linear_kernel, -(-n // BLOCK), flight_table(flight), flight.step_s, step_s, traj, order, last_step,
-               max_q_step, vehicle_constants(vehicles), entry_rows(start, vehicles), lock_floor, obs, top,
-               history)  # fmt: skip
+    n_blocks = -(-n // BLOCK)
+    run_blocks(_linear_kernel, n_blocks, flight_table(flight), flight.step_s, step_s, traj, order, last_step, max_q_step,
+               vehicle_constants(vehicles), entry_rows(start, vehicles), lock_floor, np.empty(n_blocks * N_WORK * ROW),
+               obs, top, history)  # fmt: skip
     result = RollResult.from_observations(obs, step_s, max_q_step, history[:, :, H_P] if keep_history else None)
     return LinearRun(result, top, history if keep_history else None)
 

@@ -26,11 +26,14 @@ from tolerance.physics import observe, point_mass
 from tolerance.physics.block_kernels import block_kernel, inlined, run_blocks
 from tolerance.physics.linear import (
     BLOCK,
+    ROW,
     F_Q,
     F_STIFF,
-    N_COEF,
-    N_CONST,
     N_FLIGHT,
+    N_WORK,
+    W_LAST,
+    W_OBS,
+    W_TOP,
     AngularState,
     LinearRun,
     _advance,
@@ -40,10 +43,11 @@ from tolerance.physics.linear import (
     _observed,
     _store,
     block_tilted,
+    enter,
     entry_rows,
     vehicle_constants,
 )
-from tolerance.physics.linear_constants import N_STATE, X_P, flight_fields
+from tolerance.physics.linear_constants import flight_fields
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.point_mass import ALIVE, END, MID, S_COEFFICIENTS, S_Q, S_V, indexer
@@ -59,9 +63,13 @@ LAST, Q_TOP, I_TOP, Q_BEFORE, Q_AFTER, Q_LAST, STIFF, K_TOP, K_MAX = range(point
 N_SLOTS = 4
 SLOTS = K_MAX + 1
 NEWEST = SLOTS + (N_SLOTS - 1) * N_FLIGHT
-N_TRAJ = SLOTS + N_SLOTS * N_FLIGHT
+# Then the linear model's rows (linear.W_*, from LINEAR), and the observations kept aside at the
+# max-q step so far.
+LINEAR = SLOTS + N_SLOTS * N_FLIGHT
+ASIDE = LINEAR + N_WORK
+N_TRAJ = ASIDE + N_OBS
 
-_ix = indexer(BLOCK)
+_ix = indexer(ROW)
 
 
 @inlined
@@ -81,11 +89,11 @@ def _make(tw, o, lo, m, i, again, drag, density, tables, nodes, cells, air, cons
     """Sample i of the block's trajectories into the newest slot: the entry, the middle of a
     step (point_mass.step, which makes the step's end too) or its end; the last valid sample."""
     if i == 0:
-        point_mass.sample(tw, o, lo, m, np.int64(BLOCK), np.int64(END), np.bool_(True), again, drag, density, tables, nodes, cells, air, constants)
+        point_mass.sample(tw, o, lo, m, np.int64(ROW), np.int64(END), np.bool_(True), again, drag, density, tables, nodes, cells, air, constants)
         _fields(tw, o, m, END)
         return
     if i % 2 == 1:
-        point_mass.step(tw, o, lo, m, np.int64(BLOCK), again, drag, density, tables, nodes, cells, air, constants)
+        point_mass.step(tw, o, lo, m, np.int64(ROW), again, drag, density, tables, nodes, cells, air, constants)
         _fields(tw, o, m, MID)
     else:
         _fields(tw, o, m, END)
@@ -132,17 +140,17 @@ def max_q_step(i, q0, q1, q2, last_sample, sample_dt, dt):
 
 
 @inlined
-def _settle(tw, o, m, last_steps, sample_dt, dt):
+def _settle(tw, o, m, sample_dt, dt):
     """After a sample: the max-q step of each vehicle's highest sample so far once that is
     settled (its neighbour after it made, or it the last valid sample), else inf (K_TOP); and
-    into last_steps[j] its last step once its trajectory has ended (else inf: one still flying
-    runs at least three samples beyond the current step)."""
+    into its linear row W_LAST its last step once its trajectory has ended (else inf: one still
+    flying runs at least three samples beyond the current step)."""
     for j in range(m):
         ended, last, i = tw[_ix(o, ALIVE, j)] == 0.0, tw[_ix(o, LAST, j)], tw[_ix(o, I_TOP, j)]
         q2 = tw[_ix(o, Q_AFTER, j)] if i < last else tw[_ix(o, Q_TOP, j)]
         step = max_q_step(i, tw[_ix(o, Q_BEFORE, j)], tw[_ix(o, Q_TOP, j)], q2, last if ended else np.inf, sample_dt, dt)
         tw[_ix(o, K_TOP, j)] = step if (i < last) | ended else np.inf
-        last_steps[j] = last_step(last, sample_dt, dt) if ended else np.inf
+        tw[_ix(o + LINEAR * ROW, W_LAST, j)] = last_step(last, sample_dt, dt) if ended else np.inf
 
 
 @inlined
@@ -168,11 +176,11 @@ def _between(tw, o, j, slot, w):
 
 
 @inlined
-def _advance_between(tw, o, x, m, now, c, dt, w_mid, end_slot, w_end, tilted):
+def _advance_between(tw, o, m, dt, w_mid, end_slot, w_end, tilted):
     """linear._advance for the block's first m vehicles: the middle of the step between slots 0
     and 1 at weight w_mid, its end between slots end_slot and end_slot + 1 at w_end."""
     for j in range(m):
-        _advance(x, j, now, _between(tw, o, j, 0, w_mid), _between(tw, o, j, end_slot, w_end), c, dt, tilted)
+        _advance(tw, o + LINEAR * ROW, j, _between(tw, o, j, 0, w_mid), _between(tw, o, j, end_slot, w_end), dt, tilted)
 
 
 # Compiled without contraction, unlike linear._linear_kernel: a kernel's fastmath flags reach the
@@ -188,42 +196,29 @@ def _fused_kernel(
     step dt; const, state as linear._linear_kernel takes them), vehicle i in block i // BLOCK,
     for the blocks [first, stop): into obs[:, i], its max-q step max_q[i], its largest |p|
     max_roll_rate[i] and the peak of -C_m_alpha q along its trajectory stiffness[i].
-    tw : (n_blocks * N_TRAJ * BLOCK,) the blocks' trajectories."""
+    tw : (n_blocks * N_TRAJ * ROW,) the blocks' trajectories."""
     sample_dt = constants[point_mass.C_SAMPLE_STEP]
     for b in range(first, stop):
-        o, lo = b * N_TRAJ * BLOCK, b * BLOCK
+        o, lo = b * N_TRAJ * ROW, b * BLOCK
         m = min(BLOCK, h0.size - lo)
-        # Local arrays of their own, one a line, copied by loops (rule 1 of docs/batched-kernels.md).
-        c = np.zeros((N_CONST, BLOCK))
-        x = np.zeros((N_STATE, BLOCK))
-        ob = np.zeros((N_OBS, BLOCK))
-        now = np.zeros((N_COEF, BLOCK))
-        p0 = np.zeros(BLOCK)
-        last = np.zeros(BLOCK)
-        top = np.zeros(BLOCK)
-        aside = np.empty((N_OBS, BLOCK))
+        ol = o + LINEAR * ROW  # the linear model's rows
         again = np.empty(BLOCK, dtype=np.int64)
         for j in range(m):
-            for r in range(N_CONST):
-                c[r, j] = const[r, lo + j]
-            for r in range(N_STATE):
-                x[r, j] = state[r, lo + j]
-            for r in range(N_OBS):
-                ob[r, j] = obs[r, lo + j]
-            p0[j] = x[X_P, j]
+            enter(tw, ol, j, lo + j, const, state, obs)
+            tw[_ix(ol, W_LAST, j)] = 0.0
             tw[_ix(o, LAST, j)], tw[_ix(o, STIFF, j)], tw[_ix(o, K_MAX, j)] = 0.0, -np.inf, 0.0
-        point_mass.start(tw, o, lo, m, np.int64(BLOCK), h0, v0, gamma0)
+        point_mass.start(tw, o, lo, m, np.int64(ROW), h0, v0, gamma0)
         made = 0  # samples made: slots hold samples made - N_SLOTS .. made - 1
         for i in range(N_SLOTS):
             _shift(tw, o, m)
             _make(tw, o, lo, m, i, again, drag, density, tables, nodes, cells, air, constants)
             _track(tw, o, m, i)
-            _settle(tw, o, m, last, sample_dt, dt)
+            _settle(tw, o, m, sample_dt, dt)
             made += 1
         for j in range(m):
             f = _between(tw, o, j, 0, 0.0)
-            _store(now, j, _coefficients(f, c, j), _observed(f, c, j))
-        k, tilted = 0, block_tilted(c, m)
+            _store(tw, ol, j, _coefficients(f, tw, ol, j), _observed(f, tw, ol, j))
+        k, tilted = 0, block_tilted(tw, ol, m)
         while True:
             x_mid, x_end = (k + 0.5) * dt / sample_dt, (k + 1.0) * dt / sample_dt
             while made - N_SLOTS < int(x_mid):  # the next sample: slot 0 is the one at or before the middle
@@ -234,20 +229,20 @@ def _fused_kernel(
                 else:  # the grid's end: the trajectories stop there
                     for j in range(m):
                         tw[_ix(o, ALIVE, j)] = 0.0
-                _settle(tw, o, m, last, sample_dt, dt)
+                _settle(tw, o, m, sample_dt, dt)
                 made += 1
             for j in range(m):
-                _observe(ob, j, k, k, x, now, p0, last, top, lock_floor)
+                _observe(tw, ol, j, k, k, lock_floor)
             for j in range(m):
                 if tw[_ix(o, K_TOP, j)] == k:
                     tw[_ix(o, K_MAX, j)] = k
             for r in range(N_OBS):
                 for j in range(m):
                     if tw[_ix(o, K_TOP, j)] == k:
-                        aside[r, j] = ob[r, j]
+                        tw[_ix(o, ASIDE + r, j)] = tw[_ix(ol, W_OBS + r, j)]
             running = 0
             for j in range(m):  # apart: a count in a loop above keeps it from vectorising
-                running += k < last[j]
+                running += k < tw[_ix(ol, W_LAST, j)]
             if running == 0:
                 break
             base = made - N_SLOTS
@@ -255,18 +250,19 @@ def _fused_kernel(
             # literal slots and `tilted`: constant rows, and the loop with or without the inertial terms
             if end_slot == 0:
                 if tilted:
-                    _advance_between(tw, o, x, m, now, c, dt, w_mid, 0, x_end - base, True)
+                    _advance_between(tw, o, m, dt, w_mid, 0, x_end - base, True)
                 else:
-                    _advance_between(tw, o, x, m, now, c, dt, w_mid, 0, x_end - base, False)
+                    _advance_between(tw, o, m, dt, w_mid, 0, x_end - base, False)
             elif tilted:
-                _advance_between(tw, o, x, m, now, c, dt, w_mid, 1, x_end - (base + 1), True)
+                _advance_between(tw, o, m, dt, w_mid, 1, x_end - (base + 1), True)
             else:
-                _advance_between(tw, o, x, m, now, c, dt, w_mid, 1, x_end - (base + 1), False)
+                _advance_between(tw, o, m, dt, w_mid, 1, x_end - (base + 1), False)
             k += 1
         for j in range(m):
             for r in range(N_OBS):
-                obs[r, lo + j] = ob[r, j] if r == observe.MAX_GN else aside[r, j]
-            max_q[lo + j], max_roll_rate[lo + j], stiffness[lo + j] = tw[_ix(o, K_MAX, j)], top[j], tw[_ix(o, STIFF, j)]
+                obs[r, lo + j] = tw[_ix(ol, W_OBS + r, j)] if r == observe.MAX_GN else tw[_ix(o, ASIDE + r, j)]
+            max_q[lo + j], max_roll_rate[lo + j] = tw[_ix(o, K_MAX, j)], tw[_ix(ol, W_TOP, j)]
+            stiffness[lo + j] = tw[_ix(o, STIFF, j)]
 
 
 def integrate_linear_fused(entries: PointMasses, vehicles: RollVehicles, start: AngularState, step_s: float,
@@ -282,6 +278,6 @@ def integrate_linear_fused(entries: PointMasses, vehicles: RollVehicles, start: 
     top, stiffness = np.zeros(n), np.zeros(n)
     n_blocks = -(-n // BLOCK)
     run_blocks(_fused_kernel, n_blocks, *entries.arguments, entries.n_samples, step_s, vehicle_constants(vehicles),
-               entry_rows(start, vehicles), lock_floor, np.empty(n_blocks * N_TRAJ * BLOCK), obs, max_q, top,
+               entry_rows(start, vehicles), lock_floor, np.empty(n_blocks * N_TRAJ * ROW), obs, max_q, top,
                stiffness)  # fmt: skip
     return LinearRun(RollResult.from_observations(obs, step_s, max_q), top, None), stiffness

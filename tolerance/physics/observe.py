@@ -46,18 +46,27 @@ def observe_step(obs, v, k, max_q_step, p, p0, pcr, gn, lock_floor):
     first_low, dwell, sign_change = _cell(obs, FIRST_LOW, v), _cell(obs, DWELL, v), _cell(obs, SIGN_CHANGE, v)
     if k <= max_q_step:  # invariant across a loop over v: the compiler unswitches it
         crossed = (obs[above] > 0.0) & (ratio <= 1.0) & (obs[first_res] < 0.0)
-        obs[first_res] = k if crossed else obs[first_res]
+        obs[first_res] = _stored(k if crossed else obs[first_res])
         obs[above] = 1.0 if ratio > 1.0 else 0.0
-        obs[min_ratio] = min(obs[min_ratio], ratio)
+        obs[min_ratio] = _stored(min(obs[min_ratio], ratio))
         low = (ratio < lock_floor) & (obs[first_low] < 0.0)
-        obs[first_low] = k if low else obs[first_low]
+        obs[first_low] = _stored(k if low else obs[first_low])
         obs[dwell] += 1.0 if (lock_floor <= ratio) & (ratio * lock_floor <= 1.0) else 0.0
-        obs[sign_change] = 1.0 if p * p0 < 0.0 else obs[sign_change]
+        obs[sign_change] = _stored(1.0 if p * p0 < 0.0 else obs[sign_change])
         if k == max_q_step:
             obs[_cell(obs, P_MAX_Q, v)] = p
             obs[_cell(obs, PCR_MAX_Q, v)] = pcr
     max_gn = _cell(obs, MAX_GN, v)
-    obs[max_gn] = max(obs[max_gn], gn)
+    obs[max_gn] = _stored(max(obs[max_gn], gn))
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _stored(x):
+    """x, to the bit for every value but -0.0 (which no observation takes), as a value the
+    compiler cannot tell is the row's own: a store of "the new value or the row's own" is
+    otherwise compiled, in a vectorised loop, as a masked store (vmaskmovpd), several times
+    slower on AVX2 than the store it replaces."""
+    return x + 0.0
 
 
 @dataclass(frozen=True)
