@@ -233,13 +233,22 @@ def _fused_kernel(
                 made += 1
             for j in range(m):
                 _observe(tw, ol, j, k, k, lock_floor)
+            at_top = 0.0
             for j in range(m):
                 if tw[_ix(o, K_TOP, j)] == k:
                     tw[_ix(o, K_MAX, j)] = k
-            for r in range(N_OBS):
-                for j in range(m):
-                    if tw[_ix(o, K_TOP, j)] == k:
+                at_top += tw[_ix(o, K_TOP, j)] == k
+            # the observations of the max-q step so far kept aside: by plain stores where it is
+            # every vehicle's, by stores under the condition (masked: several times slower) where some
+            if at_top == m:
+                for r in range(N_OBS):
+                    for j in range(m):
                         tw[_ix(o, ASIDE + r, j)] = tw[_ix(ol, W_OBS + r, j)]
+            elif at_top > 0.0:
+                for r in range(N_OBS):
+                    for j in range(m):
+                        if tw[_ix(o, K_TOP, j)] == k:
+                            tw[_ix(o, ASIDE + r, j)] = tw[_ix(ol, W_OBS + r, j)]
             running = 0
             for j in range(m):  # apart: a count in a loop above keeps it from vectorising
                 running += k < tw[_ix(ol, W_LAST, j)]
