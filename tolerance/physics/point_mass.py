@@ -56,12 +56,12 @@ ALIVE, AGAIN = SLOPES + N_COEFFICIENTS, SLOPES + N_COEFFICIENTS + 1
 # A step's stages, made over the block one stage at a time (`step`): the stage's state, its cell
 # of the air table and the fraction of it (`air_position`), the table's four values there (loaded
 # in a loop of their own, `_load_air`), the rates of stages 2 and 3, and whether every stage so far
-# stayed in the kept Mach interval (1.0 / 0.0).
+# stayed in the kept Mach interval (1.0 / 0.0), and ALIVE at the step's start.
 STAGE_H, STAGE_V, STAGE_GAMMA, CELL, FRACTION = range(AGAIN + 1, AGAIN + 6)
 AIR = FRACTION + 1  # AIR + column of the air table (rho, the slope of ln rho, the speed of sound, its slope)
 N_AIR = 4
-K2_H, K2_V, K2_GAMMA, K3_H, K3_V, K3_GAMMA, INSIDE = range(AIR + N_AIR, AIR + N_AIR + 7)
-N_ROWS = INSIDE + 1
+K2_H, K2_V, K2_GAMMA, K3_H, K3_V, K3_GAMMA, INSIDE, OLD_ALIVE = range(AIR + N_AIR, AIR + N_AIR + 8)
+N_ROWS = OLD_ALIVE + 1
 
 
 @ir_inlined
@@ -329,6 +329,7 @@ def step(tw, o, lo, m, block, again, drag, density, tables, nodes, cells, air, c
         a1, b1, c1 = tw[_at(o, H_DOT, j, block)], tw[_at(o, V_DOT, j, block)], tw[_at(o, GAMMA_DOT, j, block)]
         tw[_at(o, OLD_H, j, block)], tw[_at(o, OLD_V, j, block)], tw[_at(o, OLD_GAMMA, j, block)] = h, v, gamma
         tw[_at(o, OLD_H_DOT, j, block)], tw[_at(o, OLD_V_DOT, j, block)], tw[_at(o, OLD_GAMMA_DOT, j, block)] = a1, b1, c1
+        tw[_at(o, OLD_ALIVE, j, block)] = tw[_at(o, ALIVE, j, block)]
         _set_stage(tw, o, j, block, h + 0.5 * dt * a1, v + 0.5 * dt * b1, gamma + 0.5 * dt * c1)
     _load_air(tw, o, m, block, STAGE_H, air, constants)
     for j in range(m):  # stage 2, and stage 3's state
@@ -351,18 +352,19 @@ def step(tw, o, lo, m, block, again, drag, density, tables, nodes, cells, air, c
         inside &= tw[_at(o, INSIDE, j, block)] > 0.0
         h, v, gamma, a1, b1, c1 = _old(tw, o, j, block)
         new_h, new_v, new_gamma, alive = _finish(
-            h, v, gamma, tw[_at(o, ALIVE, j, block)], a1, b1, c1,
+            h, v, gamma, tw[_at(o, OLD_ALIVE, j, block)], a1, b1, c1,
             tw[_at(o, K2_H, j, block)], tw[_at(o, K2_V, j, block)], tw[_at(o, K2_GAMMA, j, block)],
             tw[_at(o, K3_H, j, block)], tw[_at(o, K3_V, j, block)], tw[_at(o, K3_GAMMA, j, block)], a4, b4, c4, constants,
         )  # fmt: skip
-        if inside:
-            tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
-            tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
+        # stored whether or not inside: a step made again (AGAIN, from the start's state and
+        # ALIVE) stores its own over it, and a store under a condition is a masked one, slower
+        tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
+        tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
         tw[_at(o, AGAIN, j, block)] = 0.0 if inside else 1.0
     for t in range(redo(tw, o, m, AGAIN, block, again)):  # steps whose stages left the Mach interval
         j = again[t]
         h, v, gamma, a1, b1, c1 = _old(tw, o, j, block)
-        new_h, new_v, new_gamma, alive = advance(h, v, gamma, tw[_at(o, ALIVE, j, block)], a1, b1, c1, drag[lo + j], lo + j,
+        new_h, new_v, new_gamma, alive = advance(h, v, gamma, tw[_at(o, OLD_ALIVE, j, block)], a1, b1, c1, drag[lo + j], lo + j,
                                                  density, tables, nodes, cells, air, constants)  # fmt: skip
         tw[_at(o, END + S_H, j, block)], tw[_at(o, END + S_V, j, block)] = new_h, new_v
         tw[_at(o, END + S_GAMMA, j, block)], tw[_at(o, ALIVE, j, block)] = new_gamma, alive
