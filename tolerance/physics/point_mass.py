@@ -19,7 +19,8 @@ puts rows of its own after N_ROWS): the samples at the middle (MID) and end (END
 step, N_SAMPLED rows each (h, V, gamma, rho, q, Mach, the coefficients: SAMPLED_AT + S_*), END
 also the state; the rates at END and the state and rates at the step's start (OLD_*); C_A's Mach
 interval kept from the last sample looked up (its nodes, each coefficient's value at the left
-node and slope, COEFFICIENTS order); ALIVE (1.0 / 0.0), AGAIN (1.0: redo one at a time).
+node and slope, COEFFICIENTS order); ALIVE (1.0 / 0.0), AGAIN (1.0: redo one at a time); then the
+rows a step's stages pass through (STAGE_H .. OLD_ALIVE: `step`).
 
 The kernels pass the block size, the sample's rows and its flag as np.int64 and np.bool_, not
 as constants: numba types a constant argument as its literal value and compiles a helper once
@@ -128,7 +129,7 @@ def air_at(h, j, density, air, constants):
     """(rho, speed of sound) of trajectory j at altitude h (air_position, air_of): for the code
     that runs one vehicle at a time."""
     cell, f = air_position(h, air, constants)
-    i = np.uint64(cell)
+    i = np.uint64(int(cell))
     return air_of(h, f, (air[i, 0], air[i, 1], air[i, 2], air[i, 3]), j, density)
 
 
@@ -281,7 +282,7 @@ def _load_air(tw, o, m, block, row, air, constants):
     for j in range(m):
         tw[_at(o, CELL, j, block)], tw[_at(o, FRACTION, j, block)] = air_position(tw[_at(o, row, j, block)], air, constants)
     for j in range(m):
-        i = np.uint64(tw[_at(o, CELL, j, block)])
+        i = np.uint64(int(tw[_at(o, CELL, j, block)]))  # int: one instruction (a cell is >= 0)
         for c in range(N_AIR):
             tw[_at(o, AIR + c, j, block)] = air[i, c]
 
