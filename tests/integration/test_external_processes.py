@@ -10,6 +10,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import pytest
 import yaml
 
 from tolerance.models.batch import make_batch
+from tolerance.models.external import model as external_model
 from tolerance.models.external import ExternalModel
 from tolerance.specs.external import ExternalModelSpec
 from tolerance.specs.loading import SpecError, load
@@ -60,8 +62,11 @@ def start_hanging_run(tmp_path: Path) -> tuple[subprocess.Popen, list[int]]:
                 "models": {"screen": "analytical", "truth": "external", "truth_samples": 8, "external": external}}  # fmt: skip
     (tmp_path / "campaign.yaml").write_text(yaml.safe_dump(campaign))
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+    # SIGINT's default restored in the run: a suite started in the background by a shell without
+    # job control inherits it ignored, and the run would then never see the Ctrl-C sent to it
     run = subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(tmp_path / "campaign.yaml"), "--out",
-                            str(tmp_path / "run")], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)  # fmt: skip
+                            str(tmp_path / "run")], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     deadline = time.monotonic() + STARTED_S
     while not pids.exists():
         if run.poll() is not None or time.monotonic() > deadline:
@@ -90,6 +95,34 @@ def test_kill_9_of_the_run_ends_the_model_and_its_grandchild(tmp_path):
     run.wait()
     time.sleep(GONE_S)
     assert [p for p in pids if alive(p)] == []
+
+
+def test_ctrl_c_as_a_watchdog_starts_ends_it_too(tmp_path, monkeypatch):
+    """Ctrl-C reaching the run between a chunk's start of its watchdog and the watchdog's
+    registration (a race that a loaded machine can hit): the run still ends the command at once,
+    not at its timeout. The signal is sent to the run's main thread from inside Popen, and Popen
+    returns only after the run has stopped every registered watchdog."""
+    model = hanging_model(tmp_path, HANG, timeout_s=4.0 * INTERRUPTED_S, returns="outcomes")
+    real_popen = subprocess.Popen
+
+    def popen_then_ctrl_c(*args, **kwargs):
+        proc = real_popen(*args, **kwargs)
+        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+        time.sleep(1.0)  # the run's stop_commands is done by now
+        return proc
+
+    monkeypatch.setattr(external_model.subprocess, "Popen", popen_then_ctrl_c)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)  # Python's own, even if inherited ignored
+    t0 = time.monotonic()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            model.outcomes(make_batch(load(VehicleConfig, REFERENCE), n=2))
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert time.monotonic() - t0 < INTERRUPTED_S
+    time.sleep(GONE_S)
+    pids = tmp_path / "pids"
+    assert not pids.exists() or [p for p in map(int, pids.read_text().split()) if alive(p)] == []
 
 
 def hanging_model(tmp_path: Path, script: str, **spec) -> ExternalModel:

@@ -56,9 +56,12 @@ _LIVE: set[subprocess.Popen] = set()  # the watchdogs running now
 _LIVE_LOCK = threading.Lock()
 
 
-def stop_commands() -> None:
-    """SIGTERM to every running watchdog: each kills its command's processes and ends."""
+def stop_commands(stopping: threading.Event) -> None:
+    """SIGTERM to every running watchdog: each kills its command's processes and ends. `stopping`
+    is set under the same lock, so that a watchdog registered after this (its chunk started it
+    just as the run was stopped) sees it and is stopped when it registers (_chunk)."""
     with _LIVE_LOCK:
+        stopping.set()
         for proc in _LIVE:
             if proc.poll() is None:
                 proc.send_signal(signal.SIGTERM)
@@ -102,9 +105,10 @@ class ExternalModel:
     def represents(self) -> tuple[str, ...]:
         return EVERY_FIELD if self.spec.represents is None else tuple(self.spec.represents)
 
-    def _chunk(self, batch: Batch, rows: np.ndarray, ids: np.ndarray, work: Path) -> tuple[dict, dict]:
+    def _chunk(self, batch: Batch, rows: np.ndarray, ids: np.ndarray, work: Path,
+               stopping: threading.Event) -> tuple[dict, dict]:
         """Run the command on one chunk under its watchdog (supervisor.py): (checked rows by id,
-        failures by id)."""
+        failures by id); stopped at once if the run is stopping (stop_commands)."""
         work.mkdir()
         inp, out, status, err = (work / name for name in ("input.jsonl", "output.jsonl", "status.json", "stderr.txt"))
         write_input(inp, batch, rows, ids, self.spec.returns)
@@ -116,6 +120,8 @@ class ExternalModel:
                                 stderr=subprocess.DEVNULL)  # fmt: skip
         with _LIVE_LOCK:
             _LIVE.add(proc)
+            if stopping.is_set():  # the run was stopped between the start and here: stop_commands has passed
+                proc.send_signal(signal.SIGTERM)
         try:
             proc.wait(timeout=self.spec.timeout_s + GRACE_S)
         except subprocess.TimeoutExpired:  # the watchdog itself hung: not expected
@@ -159,14 +165,16 @@ class ExternalModel:
         if np.unique(ids).size != ids.size:
             raise SpecError("external model: the sample ids of a run must be distinct")
         chunks = [np.arange(batch.n)[k : k + self.spec.chunk_size] for k in range(0, batch.n, self.spec.chunk_size)]
+        stopping = threading.Event()
         with tempfile.TemporaryDirectory(prefix="tolerance-external-") as tmp, ThreadPoolExecutor(self.spec.jobs) as pool:
-            work = [pool.submit(self._chunk, batch, part, ids[part], Path(tmp, f"chunk-{k}")) for k, part in enumerate(chunks)]
+            work = [pool.submit(self._chunk, batch, part, ids[part], Path(tmp, f"chunk-{k}"), stopping)
+                    for k, part in enumerate(chunks)]  # fmt: skip
             try:
                 done = [w.result() for w in work]
             except BaseException:  # Ctrl-C, SIGTERM: every command's watchdog ends it, then the run unwinds
                 for w in work:
                     w.cancel()
-                stop_commands()
+                stop_commands(stopping)
                 raise
         got = {i: row for checked, _ in done for i, row in checked.items()}
         failed = {i: why for _, fails in done for i, why in fails.items()}
