@@ -56,12 +56,13 @@ from tolerance.physics.trajectory import PointMasses
 # Rows of a block's trajectory state (flat argument, point_mass.flat_index): point_mass's rows,
 # then the last valid sample; the first highest q of the valid samples, its sample, q at the
 # samples before and after it (after: once made), q at the last sample, the peak of -C_m_alpha q;
-# the max-q step of that sample once settled, the max-q step so far.
-LAST, Q_TOP, I_TOP, Q_BEFORE, Q_AFTER, Q_LAST, STIFF, K_TOP, K_MAX = range(point_mass.N_ROWS, point_mass.N_ROWS + 9)
+# the max-q step of that sample once settled, the max-q step so far, and 1.0 where the current
+# step is it (observe.keep_aside).
+LAST, Q_TOP, I_TOP, Q_BEFORE, Q_AFTER, Q_LAST, STIFF, K_TOP, K_MAX, AT_TOP = range(point_mass.N_ROWS, point_mass.N_ROWS + 10)
 # Then the samples held per vehicle, slots of N_FLIGHT rows (F_*): slot s holds sample base + s,
 # base the sample at or before the current step's middle.
 N_SLOTS = 4
-SLOTS = K_MAX + 1
+SLOTS = AT_TOP + 1
 NEWEST = SLOTS + (N_SLOTS - 1) * N_FLIGHT
 # Then the linear model's rows (linear.W_*, from LINEAR), and the observations kept aside at the
 # max-q step so far.
@@ -233,22 +234,12 @@ def _fused_kernel(
                 made += 1
             for j in range(m):
                 _observe(tw, ol, j, k, k, lock_floor)
-            at_top = 0.0
             for j in range(m):
-                if tw[_ix(o, K_TOP, j)] == k:
+                at_top = tw[_ix(o, K_TOP, j)] == k
+                if at_top:
                     tw[_ix(o, K_MAX, j)] = k
-                at_top += tw[_ix(o, K_TOP, j)] == k
-            # the observations of the max-q step so far kept aside: by plain stores where it is
-            # every vehicle's, by stores under the condition (masked: several times slower) where some
-            if at_top == m:
-                for r in range(N_OBS):
-                    for j in range(m):
-                        tw[_ix(o, ASIDE + r, j)] = tw[_ix(ol, W_OBS + r, j)]
-            elif at_top > 0.0:
-                for r in range(N_OBS):
-                    for j in range(m):
-                        if tw[_ix(o, K_TOP, j)] == k:
-                            tw[_ix(o, ASIDE + r, j)] = tw[_ix(ol, W_OBS + r, j)]
+                tw[_ix(o, AT_TOP, j)] = 1.0 if at_top else 0.0
+            observe.keep_aside(tw, o, m, np.int64(ROW), np.int64(AT_TOP), np.int64(LINEAR + W_OBS), np.int64(ASIDE))
             running = 0
             for j in range(m):  # apart: a count in a loop above keeps it from vectorising
                 running += k < tw[_ix(ol, W_LAST, j)]

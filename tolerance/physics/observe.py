@@ -10,6 +10,9 @@ import numpy as np
 from numba import njit, types
 from numba.extending import overload
 
+from tolerance.physics.block_kernels import inlined
+from tolerance.physics.point_mass import flat_index
+
 # Rows of the observation array (N_OBS, n_vehicles), so that a row is contiguous across
 # vehicles (SIMD in the kernels); step indices are stored as floats, -1: never.
 FIRST_RES, FIRST_LOW, DWELL, MIN_RATIO, SIGN_CHANGE, P_MAX_Q, PCR_MAX_Q, MAX_GN, ABOVE = range(9)
@@ -67,6 +70,27 @@ def _stored(x):
     otherwise compiled, in a vectorised loop, as a masked store (vmaskmovpd), several times
     slower on AVX2 than the store it replaces."""
     return x + 0.0
+
+
+@inlined
+def keep_aside(work, o, m, block, flag, observed, kept):
+    """The N_OBS observation rows from `observed` copied to `kept` for the first m members of a
+    fused kernel's block (at o, rows of `block` in its flat work array) whose row `flag` is > 0:
+    those at the max-q step so far, whose observations are the run's "through max q" ones. By
+    plain stores where every member's is (all of them before their max q), under the condition
+    only where some are: a store under a condition is a masked one, several times slower."""
+    flagged = 0.0
+    for j in range(m):
+        flagged += work[flat_index(o, flag, j, block)] > 0.0
+    if flagged == m:
+        for r in range(N_OBS):
+            for j in range(m):
+                work[flat_index(o, kept + r, j, block)] = work[flat_index(o, observed + r, j, block)]
+    elif flagged > 0.0:
+        for r in range(N_OBS):
+            for j in range(m):
+                if work[flat_index(o, flag, j, block)] > 0.0:
+                    work[flat_index(o, kept + r, j, block)] = work[flat_index(o, observed + r, j, block)]
 
 
 @dataclass(frozen=True)

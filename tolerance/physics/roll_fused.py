@@ -63,25 +63,6 @@ def _take(work, o, m, k, s, at):
         work[_ix(o, LAST, j)] += alive if s > 0 else 0.0
 
 
-@inlined
-def _keep_aside(work, o, m):
-    """The observations OBSERVED of the vehicles whose step is the max-q step so far (ASIDE)
-    copied to KEPT: by plain stores where every vehicle's is (all of them before their max q),
-    by stores under the condition only where some are (a masked store, several times slower)."""
-    aside = 0.0
-    for j in range(m):
-        aside += work[_ix(o, ASIDE, j)]
-    if aside == m:
-        for r in range(N_OBS):
-            for j in range(m):
-                work[_ix(o, KEPT + r, j)] = work[_ix(o, OBSERVED + r, j)]
-    elif aside > 0.0:
-        for r in range(N_OBS):
-            for j in range(m):
-                if work[_ix(o, ASIDE, j)] > 0.0:
-                    work[_ix(o, KEPT + r, j)] = work[_ix(o, OBSERVED + r, j)]
-
-
 @block_kernel
 def _fused_kernel(
     first, stop, h0, v0, gamma0, drag, density, tables, nodes, cells, air, constants, n_samples, per_vehicle, lock_floor,
@@ -132,7 +113,7 @@ def _fused_kernel(
                 _observe_and_step(work, o, m, k, k, lock_floor, dt, False, True)
             else:
                 _observe_and_step(work, o, m, k, k, lock_floor, dt, False, False)
-            _keep_aside(work, o, m)
+            observe.keep_aside(work, o, m, np.int64(ROW), np.int64(ASIDE), np.int64(OBSERVED), np.int64(KEPT))
             running = 0
             for j in range(m):  # apart: a count in a loop above keeps it from vectorising
                 running += work[_ix(o, LAST, j)] >= 2 * k + 2
