@@ -197,7 +197,7 @@ def _kernel(table, sample_dt, h, n_steps, max_q_step, const, state, lock_floor, 
             f0 = _at(table, 0, k * h, sample_dt)
             for j in range(m):
                 gn = f0[F_NORMAL] * const[K_LOAD, lo + j] * np.sqrt(x[X_DELTA_RE, j] ** 2 + x[X_DELTA_IM, j] ** 2)
-                observe_step(ob, j, k, max_q_step, x[X_P, j], state[X_P, lo + j], f0[F_PCR] * const[K_PCR, lo + j], gn, lock_floor)
+                observe_step(ob, j, k, k <= max_q_step, x[X_P, j], state[X_P, lo + j], f0[F_PCR] * const[K_PCR, lo + j], gn, lock_floor)
             if k == n_steps:
                 break
             fa, fb = _at(table, 0, (k + GAUSS_A) * h, sample_dt), _at(table, 0, (k + GAUSS_B) * h, sample_dt)

@@ -29,10 +29,12 @@ def test_flat_rows_fold_steps_as_columns(steps, max_q, column, offset, distance,
         flat[offset + r * distance : offset + r * distance + 3] = columns[r]
     before = flat.copy()
     for k, (p, pcr, gn) in enumerate(steps):
-        observe_step(columns, column, k, max_q, p, p0, pcr, gn, 0.9)
-        observe_step(flat, (offset + column, distance), k, max_q, p, p0, pcr, gn, 0.9)
+        observe_step(columns, column, k, k <= max_q, p, p0, pcr, gn, 0.9)
+        observe_step(flat, (offset + column, distance), k, k <= max_q, p, p0, pcr, gn, 0.9)
     cells = offset + np.arange(N_OBS) * distance + column
     np.testing.assert_array_equal(flat[cells], columns[:, column])
     others = np.setdiff1d(np.arange(flat.size), cells)
     np.testing.assert_array_equal(flat[others], before[others])
     assert columns[observe.MAX_GN, column] == max(gn for _, _, gn in steps)
+    if max_q < len(steps):  # the figures at max q are its step's, whatever comes after
+        assert (columns[observe.P_MAX_Q, column], columns[observe.PCR_MAX_Q, column]) == steps[max_q][:2]

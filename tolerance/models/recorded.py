@@ -14,7 +14,7 @@ from tolerance.physics.trim import critical_roll_rate
 @njit(cache=True, error_model="numpy")
 def _fold(obs, p, pcr, gn, p0, max_q_step, lock_floor):
     for k in range(p.size):
-        observe_step(obs, 0, k, max_q_step, p[k], p0, pcr[k], gn[k], lock_floor)
+        observe_step(obs, 0, k, k <= max_q_step, p[k], p0, pcr[k], gn[k], lock_floor)
 
 
 def observe_history(one: Batch, p: np.ndarray, p_cr: np.ndarray, g_n: np.ndarray, max_q_step: int) -> tuple[np.ndarray, int]:

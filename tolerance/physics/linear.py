@@ -40,7 +40,7 @@ from tolerance.physics.linear_constants import (  # fmt: skip
     X_OMEGA_RE, X_P, AngularState, entry_rows, flight_table,
     vehicle_constants,
 )
-from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
+from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step, unmasked
 from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.point_mass import indexer
 from tolerance.physics.trajectory import FlightConditions
@@ -232,15 +232,17 @@ def _load(w, o, j, running):
 
 
 @inlined
-def _observe(w, o, j, k, max_q_step, lock_floor):
-    """Fold step k of vehicle j into its observations (rows W_OBS), and its |p| into W_TOP (the
-    largest roll rate of its run, for the stability check)."""
+def _observe(w, o, j, k, before, lock_floor):
+    """Fold step k of vehicle j into its observations (rows W_OBS; `before`: k at or before its
+    max-q step), and its |p| into W_TOP (the largest roll rate of its run, for the stability
+    check)."""
     running = k <= w[_ix(o, W_LAST, j)]
     p = w[_x(o, j, X_P)]
-    observe_step(w, (o + W_OBS * ROW + j, ROW), k, max_q_step, p, w[_ix(o, W_P0, j)], w[_ix(o, W_NOW + E_PCR, j)],
+    observe_step(w, (o + W_OBS * ROW + j, ROW), k, before, p, w[_ix(o, W_P0, j)], w[_ix(o, W_NOW + E_PCR, j)],
                  _load(w, o, j, running), lock_floor)  # fmt: skip
     # no store under a condition: |p| >= 0 = the largest |p|'s start, so a run that has ended adds 0
-    w[_ix(o, W_TOP, j)] = max(w[_ix(o, W_TOP, j)], abs(p) if running else 0.0)
+    # (and unmasked, else the compiler stores only where |p| is the larger: a masked store)
+    w[_ix(o, W_TOP, j)] = unmasked(max(w[_ix(o, W_TOP, j)], abs(p) if running else 0.0))
 
 
 @inlined
@@ -283,15 +285,16 @@ def _linear_kernel(
             f = _column(w, o, j, W_END)
             _store(w, o, j, _coefficients(f, w, o, j), _observed(f, w, o, j))
         for k in range(n_steps + 1):
-            if lo_q == hi_q or k < lo_q or k > hi_q:
-                # every vehicle on the same side of its max-q step: one step number for all,
-                # so that observe_step's branch is the same across the loop
-                mq = hi_q if k <= hi_q else lo_q
+            # every vehicle on the same side of its max-q step: a constant `before` for the loop
+            if k <= lo_q:
                 for j in range(m):
-                    _observe(w, o, j, k, mq, lock_floor)
+                    _observe(w, o, j, k, True, lock_floor)
+            elif k > hi_q:
+                for j in range(m):
+                    _observe(w, o, j, k, False, lock_floor)
             else:
                 for j in range(m):
-                    _observe(w, o, j, k, w[_ix(o, W_MAX_Q, j)], lock_floor)
+                    _observe(w, o, j, k, k <= w[_ix(o, W_MAX_Q, j)], lock_floor)
             if keep:
                 for j in range(m):
                     row = history[vs[j], k]

@@ -233,7 +233,7 @@ def _fused_kernel(
                 _settle(tw, o, m, sample_dt, dt)
                 made += 1
             for j in range(m):
-                _observe(tw, ol, j, k, k, lock_floor)
+                _observe(tw, ol, j, k, True, lock_floor)
             for j in range(m):
                 at_top = tw[_ix(o, K_TOP, j)] == k
                 if at_top:

@@ -38,33 +38,36 @@ def _cell_index(obs, row, v):
 
 
 @njit(cache=True, error_model="numpy")
-def observe_step(obs, v, k, max_q_step, p, p0, pcr, gn, lock_floor):
+def observe_step(obs, v, k, before, p, p0, pcr, gn, lock_floor):
     """Fold step k (roll rate p, critical rate pcr, load factor gn) into column v of obs
     (N_OBS, n), or, with v a pair (index of its first row, distance between rows), of a flat
     obs: rows a constant distance apart in a kernel's flat work array, which the compiler can
     tell from its other rows (from a local array it could not, and left the loop scalar).
+    `before`: step k is at or before the run's max-q step (a constant where the caller's loop
+    has one for every vehicle: its stores are then plain ones, not masked). The steps come in
+    order, so p and p_cr at max q are the last ones stored before it: stored at every step
+    through it, not under a test of k (which, not unswitched, is a masked store every step).
     Per-vehicle choices are selects rather than branches so that a loop over v vectorises."""
     ratio = abs(p) / pcr
     first_res, above, min_ratio = _cell(obs, FIRST_RES, v), _cell(obs, ABOVE, v), _cell(obs, MIN_RATIO, v)
     first_low, dwell, sign_change = _cell(obs, FIRST_LOW, v), _cell(obs, DWELL, v), _cell(obs, SIGN_CHANGE, v)
-    if k <= max_q_step:  # invariant across a loop over v: the compiler unswitches it
+    if before:
         crossed = (obs[above] > 0.0) & (ratio <= 1.0) & (obs[first_res] < 0.0)
-        obs[first_res] = _stored(k if crossed else obs[first_res])
+        obs[first_res] = unmasked(k if crossed else obs[first_res])
         obs[above] = 1.0 if ratio > 1.0 else 0.0
-        obs[min_ratio] = _stored(min(obs[min_ratio], ratio))
+        obs[min_ratio] = unmasked(min(obs[min_ratio], ratio))
         low = (ratio < lock_floor) & (obs[first_low] < 0.0)
-        obs[first_low] = _stored(k if low else obs[first_low])
+        obs[first_low] = unmasked(k if low else obs[first_low])
         obs[dwell] += 1.0 if (lock_floor <= ratio) & (ratio * lock_floor <= 1.0) else 0.0
-        obs[sign_change] = _stored(1.0 if p * p0 < 0.0 else obs[sign_change])
-        if k == max_q_step:
-            obs[_cell(obs, P_MAX_Q, v)] = p
-            obs[_cell(obs, PCR_MAX_Q, v)] = pcr
+        obs[sign_change] = unmasked(1.0 if p * p0 < 0.0 else obs[sign_change])
+        obs[_cell(obs, P_MAX_Q, v)] = p
+        obs[_cell(obs, PCR_MAX_Q, v)] = pcr
     max_gn = _cell(obs, MAX_GN, v)
-    obs[max_gn] = _stored(max(obs[max_gn], gn))
+    obs[max_gn] = unmasked(max(obs[max_gn], gn))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _stored(x):
+def unmasked(x):
     """x, to the bit for every value but -0.0 (which no observation takes), as a value the
     compiler cannot tell is the row's own: a store of "the new value or the row's own" is
     otherwise compiled, in a vectorised loop, as a masked store (vmaskmovpd), several times

@@ -188,7 +188,7 @@ def _observe(work, o, j, k, max_q_step, active, lock_floor, tilted):
         beta_t, alpha_t = _tilted_trim(work, o, j, TERMS, lam)
         tilted_gn = work[_ix(o, TERMS + LOAD, j)] * np.sqrt(alpha_t * alpha_t + beta_t * beta_t)
         gn = tilted_gn if work[_ix(o, TILTED, j)] > 0.0 else gn
-    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, TERMS + PCR, j)],
+    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, k <= max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, TERMS + PCR, j)],
                  gn if active else 0.0, lock_floor)  # fmt: skip
 
 

@@ -104,7 +104,7 @@ def _observe(k, m, s, aux, pv, mq, pcr, ob, lock_floor):
                                     pv[J_XX, j])  # fmt: skip
     for j in range(m):
         # A finished vehicle (frozen, past its max q) changes nothing: max g_N at the same state.
-        observe_step(ob, j, k, mq[j], s[S_P, j], pv[P0, j], pcr[j], aux[A_GN, j], lock_floor)
+        observe_step(ob, j, k, k <= mq[j], s[S_P, j], pv[P0, j], pcr[j], aux[A_GN, j], lock_floor)
 
 
 @ir_inlined
