@@ -92,7 +92,8 @@ TERMS = LAST_STEP + 1  # row TERMS + s * N_TERMS + term: sample slot s = 0, 1, 2
 # The observations (observe's rows, N_OBS of them from OBSERVED): in the work array, at constant
 # distances from its other rows, so that the observing loop vectorises (observe.observe_step).
 OBSERVED = TERMS + 3 * N_TERMS
-N_STORED = OBSERVED + N_OBS
+STEPPED = OBSERVED + N_OBS  # p after the step, kept where the run goes on
+N_STORED = STEPPED + 1
 # Fused: its trajectories' rows (point_mass, from row PM); the last valid sample, highest q so
 # far and the step it belongs to, the step whose figures are kept aside (the max-q step), whether
 # to keep them; the observations kept aside (N_OBS rows from KEPT).
@@ -211,10 +212,11 @@ def _observe_and_step(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted)
     for j in range(m):
         active = k <= work[_ix(o, LAST_STEP, j)] if stored else work[_ix(o, LAST, j)] >= 2 * k
         _observe(work, o, j, k, max_q_step, active, lock_floor, tilted)
+    for j in range(m):  # every vehicle stepped, kept apart: under the condition, the step's loads would be masked ones
+        work[_ix(o, STEPPED, j)] = _step(work, o, j, dt, tilted)
     for j in range(m):
-        stepped = _step(work, o, j, dt, tilted)
         if (k < work[_ix(o, LAST_STEP, j)]) if stored else (work[_ix(o, LAST, j)] >= 2 * k + 2):
-            work[_ix(o, P, j)] = stepped
+            work[_ix(o, P, j)] = work[_ix(o, STEPPED, j)]
 
 
 @inlined
