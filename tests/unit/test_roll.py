@@ -290,3 +290,25 @@ def test_a_vehicle_of_its_own_trajectory_does_not_depend_on_its_batch():
     together = analytical.outcomes(batch)
     for i in range(n):
         pd.testing.assert_frame_equal(together.iloc[i : i + 1].reset_index(drop=True), analytical.outcomes(batch.take(np.array([i]))))
+
+
+@settings(max_examples=60, deadline=None)
+@given(n=st.integers(1, 700), n_traj=st.integers(1, 3), kinds=st.integers(1, 3), seed=st.integers(0, 2**16))
+def test_blocks_share_a_max_q_step_and_say_which_share_all(n, n_traj, kinds, seed):
+    """roll._blocks: lexsort's order (by max-q step, trajectory, mass properties), cut into
+    blocks of at most BLOCK with one max-q step each; `same` where every vehicle of the block
+    has its first one's trajectory and mass properties (the definition, vehicle by vehicle)."""
+    from tolerance.physics import roll
+    from tolerance.physics.offset_frame import N_VEHICLE, WEIGHT
+
+    rng = np.random.default_rng(seed)
+    traj, max_q = rng.integers(0, n_traj, n), rng.integers(10, 10 + n_traj, n_traj)
+    per_vehicle = rng.normal(size=(N_VEHICLE, n))
+    per_vehicle[: WEIGHT + 1] = rng.integers(0, kinds, n)  # a few distinct sets of mass properties
+    order, lo, hi, same = roll._blocks(traj, max_q, per_vehicle)
+    np.testing.assert_array_equal(order, np.lexsort((*per_vehicle[WEIGHT::-1], traj, max_q[traj])))
+    assert lo[0] == 0 and hi[-1] == n and np.all(lo[1:] == hi[:-1]) and np.all(hi - lo <= roll.BLOCK)
+    props = np.vstack([traj, per_vehicle[: WEIGHT + 1]])[:, order]
+    for a, b, s in zip(lo, hi, same):
+        assert np.unique(max_q[traj[order[a:b]]]).size == 1
+        assert s == np.all(props[:, a:b] == props[:, a : a + 1])

@@ -169,10 +169,11 @@ def body_inertia(batch: Batch) -> tuple[np.ndarray, ...]:
     return roll, pitch, yaw, batch["mass.product_xy_slug_ft2"] + pxy, batch["mass.product_xz_slug_ft2"] + pxz
 
 
-def check_small_tilt(batch: Batch) -> None:
+def check_small_tilt(batch: Batch, inertia: tuple[np.ndarray, ...]) -> None:
     """SpecError when a vehicle's principal axis is tilted beyond MAX_SMALL_TILT_RAD: the linear
-    model and the analytical program keep the products to first order (the 6-DOF takes any)."""
-    roll, pitch, yaw, pxy, pxz = body_inertia(batch)
+    model and the analytical program keep the products to first order (the 6-DOF takes any).
+    inertia: the batch's body_inertia."""
+    roll, pitch, yaw, pxy, pxz = inertia
     tilted = (pxy != 0.0) | (pxz != 0.0)
     if not tilted.any():
         return
@@ -261,10 +262,11 @@ def roll_vehicles(batch: Batch, own_trajectories: bool = False) -> RollVehicles:
     offset; SpecError for a tilt beyond their small-angle range (check_small_tilt).
     own_trajectories: vehicle i flies trajectory i (a fused kernel's batch), which spares
     grouping the batch by trajectory (an np.unique of its rows, 3 % of a fused chunk)."""
-    check_small_tilt(batch)
+    inertia = body_inertia(batch)
+    check_small_tilt(batch, inertia)
     dy, dz = batch["asymmetry.cg_offset_y_ft"], batch["asymmetry.cg_offset_z_ft"]
     offset, cm0, cn0 = rotate_to_offset_frame(dy, dz, batch["asymmetry.cm0"], batch["asymmetry.cn0"])
-    _, pitch, yaw, pxy, pxz = body_inertia(batch)
+    _, pitch, yaw, pxy, pxz = inertia
     mean, half_difference, pyz, pxy, pxz = offset_frame_inertia(pitch, yaw, pxy, pxz, np.arctan2(dz, dy))
     return RollVehicles(
         traj=np.arange(batch.n) if own_trajectories else batch.trajectory_groups.of_vehicle,

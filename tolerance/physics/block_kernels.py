@@ -24,7 +24,7 @@ import numba
 from numba import njit
 from numba.core.compiler import Compiler
 
-PIECES_PER_THREAD = 8  # blocks are handed out in this many pieces per thread
+PIECES_PER_THREAD = 32  # blocks are handed out in this many pieces per thread: the last ends at most a piece later
 
 # The helpers compiled into the kernels. `inlined`: by LLVM (forceinline), each compiled once
 # per signature, with no wrapper for Python (only compiled code calls them) and no licence with

@@ -322,15 +322,21 @@ def _blocks(traj: np.ndarray, max_q_step: np.ndarray, per_vehicle: np.ndarray):
     """Vehicles ordered by their trajectory's max-q step, the trajectory and the mass
     properties (rows MASS .. WEIGHT), cut into blocks of at most BLOCK that share one max-q
     step; `same` marks blocks whose vehicles also share one trajectory and mass properties."""
-    order = np.lexsort((*per_vehicle[WEIGHT::-1], traj, max_q_step[traj]))
+    keys = np.vstack([traj, per_vehicle[: WEIGHT + 1]])
+    if (keys == keys[:, :1]).all():  # one trajectory, one set of mass properties: lexsort's order
+        order = np.arange(traj.size)
+    else:
+        order = np.lexsort((*per_vehicle[WEIGHT::-1], traj, max_q_step[traj]))
     key = max_q_step[traj[order]]
     starts = np.concatenate([[0], np.flatnonzero(np.diff(key)) + 1])
     stops = np.append(starts[1:], traj.size)
     lo = np.concatenate([np.arange(a, b, BLOCK) for a, b in zip(starts, stops)])
     hi = np.minimum(lo + BLOCK, np.repeat(stops, [len(range(a, b, BLOCK)) for a, b in zip(starts, stops)]))
-    props = np.vstack([traj[order], per_vehicle[: WEIGHT + 1, order]])
-    # a flag per block, as an int
-    same = np.array([np.all(props[:, a:b] == props[:, a : a + 1]) for a, b in zip(lo, hi)], dtype=np.int64)
+    props = keys[:, order]
+    # how many times the properties change along the order, to each vehicle: a block shares them
+    # where none changes inside it (a flag per block, as an int)
+    changes = np.concatenate([[0], np.cumsum(np.any(props[:, 1:] != props[:, :-1], axis=0))])
+    same = (changes[hi - 1] == changes[lo]).astype(np.int64)
     return order, lo, hi, same
 
 
