@@ -88,7 +88,10 @@ TRAJ, LAST_STEP = P + 1, P + 2  # stored: the row of the flight conditions and i
 # acceleration per unit alpha_T, g_N per unit |delta_T|, q, the roll torque's acceleration.
 PCR, PER_PCR, MU, ALPHA0, BETA0, DAMP, ACCEL, LOAD, QBAR, TORQUE = range(10)
 N_TERMS = 10
-TERMS = LAST_STEP + 1  # row TERMS + s * N_TERMS + term: sample slot s = 0, 1, 2
+# row TERMS + s * N_TERMS + term: sample slot s = 0, 1, 2. A step's middle is slot 1, its start
+# and end slots 0 and 2 on even steps, 2 and 0 on odd ones (so that its end is the next step's
+# start without a copy: `start_slot`)
+TERMS = LAST_STEP + 1
 # The observations (observe's rows, N_OBS of them from OBSERVED): in the work array, at constant
 # distances from its other rows, so that the observing loop vectorises (observe.observe_step).
 OBSERVED = TERMS + 3 * N_TERMS
@@ -178,29 +181,36 @@ def _tilted_trim(work, o, j, row, lam):
 
 
 @inlined
-def _observe(work, o, j, k, max_q_step, active, lock_floor, tilted):
-    """Fold step k (sample slot 0) of vehicle j into its rows OBSERVED; a vehicle past its last
-    step (active False) adds no load factor (g_N of Eq. 22, of the tilted trim where `tilted`)."""
-    p = work[_ix(o, P, j)]
-    lam, mu = p * work[_ix(o, TERMS + PER_PCR, j)], work[_ix(o, TERMS + MU, j)]
-    gn = lateral_load_factor(work[_ix(o, TERMS + ALPHA0, j)], work[_ix(o, TERMS + BETA0, j)], lam, mu,
-                             work[_ix(o, TERMS + LOAD, j)], 1.0, 1.0, 1.0)  # fmt: skip
+def start_slot(k):
+    """The slot of step k's start (0 or 2; its end the other, its middle 1)."""
+    return 0 if k % 2 == 0 else 2
+
+
+@inlined
+def _observe(work, o, j, k, max_q_step, active, lock_floor, tilted, start):
+    """Fold step k (its start in slot `start`) of vehicle j into its rows OBSERVED; a vehicle past
+    its last step (active False) adds no load factor (g_N of Eq. 22, of the tilted trim where
+    `tilted`)."""
+    p, row = work[_ix(o, P, j)], TERMS + start * N_TERMS
+    lam, mu = p * work[_ix(o, row + PER_PCR, j)], work[_ix(o, row + MU, j)]
+    gn = lateral_load_factor(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, mu,
+                             work[_ix(o, row + LOAD, j)], 1.0, 1.0, 1.0)  # fmt: skip
     if tilted:  # an untilted vehicle of the block keeps Eq. 22's rounding
-        beta_t, alpha_t = _tilted_trim(work, o, j, TERMS, lam)
-        tilted_gn = work[_ix(o, TERMS + LOAD, j)] * np.sqrt(alpha_t * alpha_t + beta_t * beta_t)
+        beta_t, alpha_t = _tilted_trim(work, o, j, row, lam)
+        tilted_gn = work[_ix(o, row + LOAD, j)] * np.sqrt(alpha_t * alpha_t + beta_t * beta_t)
         gn = tilted_gn if work[_ix(o, TILTED, j)] > 0.0 else gn
-    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, k <= max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, TERMS + PCR, j)],
+    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, k <= max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, row + PCR, j)],
                  gn if active else 0.0, lock_floor)  # fmt: skip
 
 
 @inlined
-def _step(work, o, j, dt, tilted):
-    """p after one RK4 step from slot 0 through slots 1 (middle) and 2 (end)."""
+def _step(work, o, j, dt, tilted, start):
+    """p after one RK4 step from slot `start` through slot 1 (middle) to the other (end)."""
     x = work[_ix(o, P, j)]
-    k1 = _rate(work, o, j, 0, x, tilted)
+    k1 = _rate(work, o, j, start, x, tilted)
     k2 = _rate(work, o, j, 1, x + 0.5 * dt * k1, tilted)
     k3 = _rate(work, o, j, 1, x + 0.5 * dt * k2, tilted)
-    k4 = _rate(work, o, j, 2, x + dt * k3, tilted)
+    k4 = _rate(work, o, j, 2 - start, x + dt * k3, tilted)
     return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
@@ -208,12 +218,22 @@ def _step(work, o, j, dt, tilted):
 def _observe_and_step(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted):
     """Step k of the block's first m vehicles: observed, then p stepped where the run goes on
     (stored: k before the vehicle's last step; fused: its samples reach 2k + 2). `stored` and
-    `tilted` constants where called: the block's loops compiled for them."""
+    `tilted` constants where called: the block's loops compiled for them, and for each start
+    slot (a constant: constant rows)."""
+    if start_slot(k) == 0:
+        _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, 0)
+    else:
+        _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, 2)
+
+
+@inlined
+def _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, start):
+    """_observe_and_step with the step's start in slot `start`."""
     for j in range(m):
         active = k <= work[_ix(o, LAST_STEP, j)] if stored else work[_ix(o, LAST, j)] >= 2 * k
-        _observe(work, o, j, k, max_q_step, active, lock_floor, tilted)
+        _observe(work, o, j, k, max_q_step, active, lock_floor, tilted, start)
     for j in range(m):  # every vehicle stepped, kept apart: under the condition, the step's loads would be masked ones
-        work[_ix(o, STEPPED, j)] = _step(work, o, j, dt, tilted)
+        work[_ix(o, STEPPED, j)] = _step(work, o, j, dt, tilted, start)
     for j in range(m):
         if (k < work[_ix(o, LAST_STEP, j)]) if stored else (work[_ix(o, LAST, j)] >= 2 * k + 2):
             work[_ix(o, P, j)] = work[_ix(o, STEPPED, j)]
@@ -244,14 +264,6 @@ def _start(work, o, m, members, per_vehicle, fresh):
     for r in range(N_OBS):
         for j in range(m):
             work[_ix(o, OBSERVED + r, j)] = fresh[r]
-
-
-@inlined
-def _next_slot(work, o, m):
-    """The step's end becomes the next step's start."""
-    for t in range(N_TERMS):
-        for j in range(m):
-            work[_ix(o, TERMS + t, j)] = work[_ix(o, TERMS + 2 * N_TERMS + t, j)]
 
 
 @inlined
@@ -303,8 +315,10 @@ def _stored_kernel(
                     _stored_sample(work, o, m, 2 * k, 0, block_same[b] > 0, g, *flight)
                 elif s == 1:
                     _stored_sample(work, o, m, 2 * k + 1, 1, block_same[b] > 0, g, *flight)
-                else:
+                elif start_slot(k) == 0:  # the step's end
                     _stored_sample(work, o, m, 2 * k + 2, 2, block_same[b] > 0, g, *flight)
+                else:
+                    _stored_sample(work, o, m, 2 * k + 2, 0, block_same[b] > 0, g, *flight)
             if keep:
                 for j in range(m):
                     history[members[j], k] = work[_ix(o, P, j)]
@@ -312,7 +326,6 @@ def _stored_kernel(
                 _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, True)
             else:
                 _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, False)
-            _next_slot(work, o, m)
         for r in range(N_OBS):
             for j in range(m):
                 obs[r, members[j]] = work[_ix(o, OBSERVED + r, j)]

@@ -35,29 +35,30 @@ from tolerance.physics.roll import (
     TERMS,
     _flight_terms_of,
     _ix,
-    _next_slot,
     _observe_and_step,
     _set_terms,
     _start,
     _tilted,
+    start_slot,
 )
 from tolerance.physics.trajectory import PointMasses
 
 
 @inlined
-def _take(work, o, m, k, s, at):
+def _take(work, o, m, k, s, slot, at):
     """The fused kernel's sample 2k + s of its block (its trajectories' rows `at`, MID or END):
-    the roll equation's terms into slot s, the highest q and the last valid sample. Called with
-    literal s and `at`, so that every row is a constant: the compiler then knows that the rows
-    do not overlap, without tests that would be too many to vectorise the loops."""
+    the roll equation's terms into slot `slot` (roll.start_slot), the highest q and the last
+    valid sample. Called with literal s, slot and `at`, so that every row is a constant: the
+    compiler then knows that the rows do not overlap, without tests that would be too many to
+    vectorise the loops."""
     for j in range(m):
         q, rho, v = work[_ix(o, PM + at + S_Q, j)], work[_ix(o, PM + at + S_RHO, j)], work[_ix(o, PM + at + S_V, j)]
         c = PM + at + S_COEFFICIENTS
         terms = _flight_terms_of(work, o, j, q, rho, v, work[_ix(o, c + 1, j)], work[_ix(o, c + 2, j)], work[_ix(o, c + 3, j)],
                                  work[_ix(o, c + 4, j)], work[_ix(o, c + 5, j)])  # fmt: skip
-        _set_terms(work, o, j, s, terms, q, work[_ix(o, c, j)])
+        _set_terms(work, o, j, slot, terms, q, work[_ix(o, c, j)])
     for j in range(m):  # apart: loops of fewer rows vectorise
-        qbar, alive = work[_ix(o, TERMS + s * N_TERMS + QBAR, j)], work[_ix(o, PM + point_mass.ALIVE, j)]
+        qbar, alive = work[_ix(o, TERMS + slot * N_TERMS + QBAR, j)], work[_ix(o, PM + point_mass.ALIVE, j)]
         if (alive > 0.0) & ((s == 0) | (qbar > work[_ix(o, Q_TOP, j)])):
             work[_ix(o, Q_TOP, j)], work[_ix(o, K_TOP, j)] = qbar, k + 1.0 if s > 0 else 0.0
         work[_ix(o, LAST, j)] += alive if s > 0 else 0.0
@@ -96,12 +97,14 @@ def _fused_kernel(
                 # a slot number the compiler sees as a constant: constant rows (see _take)
                 if s == 0:
                     point_mass.sample(work, pm, lo, m, np.int64(ROW), np.int64(END), np.bool_(True), again, *arrays)
-                    _take(work, o, m, k, 0, END)
+                    _take(work, o, m, k, 0, 0, END)
                 elif s == 1:  # the step makes samples 2k + 1 and 2k + 2
                     point_mass.step(work, pm, lo, m, np.int64(ROW), again, *arrays)
-                    _take(work, o, m, k, 1, MID)
+                    _take(work, o, m, k, 1, 1, MID)
+                elif start_slot(k) == 0:  # the step's end
+                    _take(work, o, m, k, 2, 2, END)
                 else:
-                    _take(work, o, m, k, 2, END)
+                    _take(work, o, m, k, 2, 0, END)
             for j in range(m):
                 last, top = work[_ix(o, LAST, j)], work[_ix(o, K_TOP, j)]
                 # step k is the max-q step so far: a new highest q at samples 2k - 1 or 2k, or at
@@ -119,7 +122,6 @@ def _fused_kernel(
                 running += work[_ix(o, LAST, j)] >= 2 * k + 2
             if running == 0:
                 break
-            _next_slot(work, o, m)
         for j in range(m):
             for r in range(N_OBS):
                 obs[r, lo + j] = work[_ix(o, (OBSERVED if r == observe.MAX_GN else KEPT) + r, j)]
