@@ -7,8 +7,9 @@ digests compute the same outcomes to the bit. Used to show that a new term at it
     diff old.txt new.txt
 
 Batches: the reference vehicle's asymmetries and roll rates on its one trajectory (the stored
-paths), the Mach-table vehicle with dispersed entry speed and C_m_alpha (the fused paths), a
-few 6-DOF runs and, when JSBSim is installed, one JSBSim run.
+paths), the same with tilted principal axes and two masses (two trajectories, the stored
+paths' tilted blocks), the Mach-table vehicle with dispersed entry speed and C_m_alpha (the
+fused paths), a few 6-DOF runs and, when JSBSim is installed, one JSBSim run.
 """
 
 from __future__ import annotations
@@ -41,7 +42,11 @@ def batches(n: int) -> dict[str, object]:
     asymmetries, spread = spread_columns(n)
     reference = load(VehicleConfig, CONFIGS / "reference-1969.yaml")
     mach = load(VehicleConfig, CONFIGS / "reference-1969-mach.yaml")
-    return {"stored": make_batch(reference, asymmetries), "fused": make_batch(mach, spread)}
+    rng = np.random.default_rng(23)
+    tilted = {**asymmetries, "asymmetry.principal_axis_tilt_y_rad": rng.normal(0.0, 0.004, n) * (rng.random(n) < 0.5),
+              "asymmetry.principal_axis_tilt_z_rad": rng.normal(0.0, 0.004, n),
+              "mass.mass_slug": reference.mass.mass_slug * np.where(rng.random(n) < 0.5, 1.0, 1.01)}  # fmt: skip
+    return {"stored": make_batch(reference, asymmetries), "tilted": make_batch(reference, tilted), "fused": make_batch(mach, spread)}
 
 
 def digest(table) -> str:

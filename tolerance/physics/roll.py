@@ -29,43 +29,15 @@ import numpy as np
 from tolerance.physics import point_mass
 from tolerance.physics.block_kernels import block_kernel, inlined, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations, observe_step
-from tolerance.physics.offset_frame import (
-    AREA,
-    CM0,
-    CN0,
-    INERTIA,
-    LENGTH,
-    MASS,
-    N_VEHICLE,
-    OFFSET,
-    P0,
-    Q_IM,
-    Q_RE,
-    ROLL_DJ,
-    ROLL_INERTIA,
-    ROLL_XY,
-    ROLL_XZ,
-    ROLL_YZ,
-    TILT_Y,
-    TILT_Z,
-    TILTED,
-    WEIGHT,
-    RollVehicles,
+from tolerance.physics.offset_frame import (  # fmt: skip
+    AREA, CM0, CN0, INERTIA, LENGTH, MASS, N_VEHICLE, OFFSET, P0, Q_IM, Q_RE, ROLL_DJ,
+    ROLL_INERTIA, ROLL_XY, ROLL_XZ, ROLL_YZ, TILT_Y, TILT_Z, TILTED, WEIGHT, RollVehicles,
 )
 from tolerance.physics.point_mass import indexer
 from tolerance.physics.trajectory import FlightConditions
-from tolerance.physics.trim import (
-    critical_roll_rate,
-    damping_ratio,
-    inertial_roll_acceleration,
-    lateral_load_factor,
-    nonrolling_trim_alpha,
-    nonrolling_trim_beta,
-    roll_acceleration,
-    roll_damping_rate,
-    roll_torque_acceleration,
-    rolling_trim_alpha,
-    rolling_trim_tilted,
+from tolerance.physics.trim import (  # fmt: skip
+    critical_roll_rate, damping_ratio, inertial_roll_acceleration, lateral_load_factor, nonrolling_trim_alpha,
+    nonrolling_trim_beta, roll_acceleration, roll_damping_rate, roll_torque_acceleration, rolling_trim_alpha, rolling_trim_tilted,
 )
 
 BLOCK = 256
@@ -146,37 +118,71 @@ def _flight_terms_of(work, o, j, q, rho, v, cna, cma, cmq, clp, cl0):
 
 @inlined
 def _set_terms(work, o, j, s, flight_terms, q, ca):
-    """Store the terms of vehicle j at sample slot s, from its `_flight_terms`: alpha_0 and
-    beta_0 (Eqs. 11-12, each C_m_alpha times a sum) and the roll acceleration (times dY)."""
+    """Store the terms of vehicle j at sample slot s, from its `_flight_terms`."""
+    _set_shared_terms(work, o, j, s, flight_terms, q)
+    _set_own_terms(work, o, j, s, flight_terms, ca)
+
+
+@inlined
+def _set_shared_terms(work, o, j, s, flight_terms, q):
+    """The terms of vehicle j at slot s that the vehicles of a block with one trajectory and one
+    set of mass properties share (p_cr, 1 / p_cr, mu, the damping, g_N's factor, q, the torque)."""
     row = TERMS + s * N_TERMS
-    pcr, per_pcr, mu, damp, accel, load, per_cma, torque = flight_terms
+    pcr, per_pcr, mu, damp, _, load, _, torque = flight_terms
     work[_ix(o, row + PCR, j)], work[_ix(o, row + PER_PCR, j)], work[_ix(o, row + MU, j)] = pcr, per_pcr, mu
-    work[_ix(o, row + DAMP, j)], work[_ix(o, row + ACCEL, j)], work[_ix(o, row + LOAD, j)] = damp, accel * work[_ix(o, OFFSET, j)], load
-    work[_ix(o, row + ALPHA0, j)] = nonrolling_trim_alpha(work[_ix(o, CM0, j)], 1.0) * per_cma
-    work[_ix(o, row + BETA0, j)] = nonrolling_trim_beta(work[_ix(o, CN0, j)], ca, work[_ix(o, OFFSET_D, j)], 1.0, 1.0) * per_cma
+    work[_ix(o, row + DAMP, j)], work[_ix(o, row + LOAD, j)] = damp, load
     work[_ix(o, row + QBAR, j)], work[_ix(o, row + TORQUE, j)] = q, torque
 
 
 @inlined
-def _rate(work, o, j, s, p, tilted):
-    """p_dot at sample slot s (Eq. 15 in the compact form, Eq. 21), plus roll damping and torque; with
-    `tilted` (a constant where called) the trim of the real two-axis system and the inertial
-    roll torque (Eqs. I6-I7)."""
+def _set_own_terms(work, o, j, s, flight_terms, ca):
+    """The terms of vehicle j at slot s that its asymmetry makes its own: alpha_0 and beta_0
+    (Eqs. 11-12, each C_m_alpha times a sum) and the roll acceleration (times dY)."""
     row = TERMS + s * N_TERMS
-    lam = p * work[_ix(o, row + PER_PCR, j)]
-    if not tilted:
-        alpha_t = rolling_trim_alpha(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, work[_ix(o, row + MU, j)])
-        return work[_ix(o, row + ACCEL, j)] * alpha_t + work[_ix(o, row + DAMP, j)] * p + work[_ix(o, row + TORQUE, j)]
-    beta_t, alpha_t = _tilted_trim(work, o, j, row, lam)
-    inertial = inertial_roll_acceleration(p, alpha_t, beta_t, work[_ix(o, ROLL_XY, j)], work[_ix(o, ROLL_XZ, j)],
-                                          work[_ix(o, ROLL_DJ, j)], work[_ix(o, ROLL_YZ, j)])  # fmt: skip
-    return work[_ix(o, row + ACCEL, j)] * alpha_t + work[_ix(o, row + DAMP, j)] * p + work[_ix(o, row + TORQUE, j)] + inertial
+    _, _, _, _, accel, _, per_cma, _ = flight_terms
+    work[_ix(o, row + ACCEL, j)] = accel * work[_ix(o, OFFSET, j)]
+    work[_ix(o, row + ALPHA0, j)] = nonrolling_trim_alpha(work[_ix(o, CM0, j)], 1.0) * per_cma
+    work[_ix(o, row + BETA0, j)] = nonrolling_trim_beta(work[_ix(o, CN0, j)], ca, work[_ix(o, OFFSET_D, j)], 1.0, 1.0) * per_cma
 
 
 @inlined
-def _tilted_trim(work, o, j, row, lam):
+def _shared_terms(work, o, j, s):
+    """(1 / p_cr, mu, the damping, the torque, g_N's factor, p_cr) of member j at slot s."""
+    row = TERMS + s * N_TERMS
+    return (work[_ix(o, row + PER_PCR, j)], work[_ix(o, row + MU, j)], work[_ix(o, row + DAMP, j)],
+            work[_ix(o, row + TORQUE, j)], work[_ix(o, row + LOAD, j)], work[_ix(o, row + PCR, j)])  # fmt: skip
+
+
+@inlined
+def _terms_of(work, o, j, s, shared):
+    """_shared_terms of member j at slot s: `shared` where the block shares them (read before
+    its loops: a value in a register), None to read the member's own."""
+    if shared is None:
+        return _shared_terms(work, o, j, s)
+    return shared
+
+
+@inlined
+def _rate(work, o, j, s, p, tilted, shared):
+    """p_dot at sample slot s (Eq. 15 in the compact form, Eq. 21), plus roll damping and torque; with
+    `tilted` (a constant where called) the trim of the real two-axis system and the inertial
+    roll torque (Eqs. I6-I7). shared: the slot's shared terms (_terms_of)."""
+    row = TERMS + s * N_TERMS
+    per_pcr, mu, damp, torque, _, _ = _terms_of(work, o, j, s, shared)
+    lam = p * per_pcr
+    if not tilted:
+        alpha_t = rolling_trim_alpha(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, mu)
+        return work[_ix(o, row + ACCEL, j)] * alpha_t + damp * p + torque
+    beta_t, alpha_t = _tilted_trim(work, o, j, row, lam, mu)
+    inertial = inertial_roll_acceleration(p, alpha_t, beta_t, work[_ix(o, ROLL_XY, j)], work[_ix(o, ROLL_XZ, j)],
+                                          work[_ix(o, ROLL_DJ, j)], work[_ix(o, ROLL_YZ, j)])  # fmt: skip
+    return work[_ix(o, row + ACCEL, j)] * alpha_t + damp * p + torque + inertial
+
+
+@inlined
+def _tilted_trim(work, o, j, row, lam, mu):
     """(beta_T, alpha_T) of vehicle j at the sample of `row` (Eq. I6)."""
-    return rolling_trim_tilted(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, work[_ix(o, row + MU, j)],
+    return rolling_trim_tilted(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, mu,
                                work[_ix(o, TILT_Y, j)], work[_ix(o, TILT_Z, j)], work[_ix(o, Q_RE, j)], work[_ix(o, Q_IM, j)])  # fmt: skip
 
 
@@ -187,53 +193,65 @@ def start_slot(k):
 
 
 @inlined
-def _observe(work, o, j, k, max_q_step, active, lock_floor, tilted, start):
-    """Fold step k (its start in slot `start`) of vehicle j into its rows OBSERVED; a vehicle past
-    its last step (active False) adds no load factor (g_N of Eq. 22, of the tilted trim where
-    `tilted`)."""
+def _observe(work, o, j, k, max_q_step, active, lock_floor, tilted, start, shared):
+    """Fold step k (its start in slot `start`, its shared terms `shared`: _terms_of) of vehicle j
+    into its rows OBSERVED; a vehicle past its last step (active False) adds no load factor (g_N
+    of Eq. 22, of the tilted trim where `tilted`)."""
     p, row = work[_ix(o, P, j)], TERMS + start * N_TERMS
-    lam, mu = p * work[_ix(o, row + PER_PCR, j)], work[_ix(o, row + MU, j)]
-    gn = lateral_load_factor(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, mu,
-                             work[_ix(o, row + LOAD, j)], 1.0, 1.0, 1.0)  # fmt: skip
+    per_pcr, mu, _, _, load, pcr = _terms_of(work, o, j, start, shared)
+    lam = p * per_pcr
+    gn = lateral_load_factor(work[_ix(o, row + ALPHA0, j)], work[_ix(o, row + BETA0, j)], lam, mu, load, 1.0, 1.0, 1.0)
     if tilted:  # an untilted vehicle of the block keeps Eq. 22's rounding
-        beta_t, alpha_t = _tilted_trim(work, o, j, row, lam)
-        tilted_gn = work[_ix(o, row + LOAD, j)] * np.sqrt(alpha_t * alpha_t + beta_t * beta_t)
+        beta_t, alpha_t = _tilted_trim(work, o, j, row, lam, mu)
+        tilted_gn = load * np.sqrt(alpha_t * alpha_t + beta_t * beta_t)
         gn = tilted_gn if work[_ix(o, TILTED, j)] > 0.0 else gn
-    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, k <= max_q_step, p, work[_ix(o, P0, j)], work[_ix(o, row + PCR, j)],
+    observe_step(work, (o + OBSERVED * ROW + j, ROW), k, k <= max_q_step, p, work[_ix(o, P0, j)], pcr,
                  gn if active else 0.0, lock_floor)  # fmt: skip
 
 
 @inlined
-def _step(work, o, j, dt, tilted, start):
-    """p after one RK4 step from slot `start` through slot 1 (middle) to the other (end)."""
+def _step(work, o, j, dt, tilted, start, at_start, at_middle, at_end):
+    """p after one RK4 step from slot `start` through slot 1 (middle) to the other (end), the
+    slots' shared terms at_start .. at_end (_terms_of)."""
     x = work[_ix(o, P, j)]
-    k1 = _rate(work, o, j, start, x, tilted)
-    k2 = _rate(work, o, j, 1, x + 0.5 * dt * k1, tilted)
-    k3 = _rate(work, o, j, 1, x + 0.5 * dt * k2, tilted)
-    k4 = _rate(work, o, j, 2 - start, x + dt * k3, tilted)
+    k1 = _rate(work, o, j, start, x, tilted, at_start)
+    k2 = _rate(work, o, j, 1, x + 0.5 * dt * k1, tilted, at_middle)
+    k3 = _rate(work, o, j, 1, x + 0.5 * dt * k2, tilted, at_middle)
+    k4 = _rate(work, o, j, 2 - start, x + dt * k3, tilted, at_end)
     return x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 @inlined
-def _observe_and_step(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted):
+def _observe_and_step(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, same):
     """Step k of the block's first m vehicles: observed, then p stepped where the run goes on
-    (stored: k before the vehicle's last step; fused: its samples reach 2k + 2). `stored` and
-    `tilted` constants where called: the block's loops compiled for them, and for each start
-    slot (a constant: constant rows)."""
+    (stored: k before the vehicle's last step; fused: its samples reach 2k + 2). `stored`,
+    `tilted` and `same` (the block shares its terms: _set_shared_terms) constants where called:
+    the block's loops compiled for them, and for each start slot (a constant: constant rows)."""
     if start_slot(k) == 0:
-        _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, 0)
+        _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, same, 0)
     else:
-        _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, 2)
+        _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, same, 2)
 
 
 @inlined
-def _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, start):
-    """_observe_and_step with the step's start in slot `start`."""
+def _observe_and_step_from(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, same, start):
+    """_observe_and_step with the step's start in slot `start`; where the block shares its terms,
+    member 0's read once for its loops."""
+    if same:
+        shared = (_shared_terms(work, o, 0, start), _shared_terms(work, o, 0, 1), _shared_terms(work, o, 0, 2 - start))
+        _observe_and_step_with(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, start, *shared)
+    else:
+        _observe_and_step_with(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, start, None, None, None)
+
+
+@inlined
+def _observe_and_step_with(work, o, m, k, max_q_step, lock_floor, dt, stored, tilted, start, at_start, at_middle, at_end):
+    """_observe_and_step_from with the slots' shared terms (_terms_of)."""
     for j in range(m):
         active = k <= work[_ix(o, LAST_STEP, j)] if stored else work[_ix(o, LAST, j)] >= 2 * k
-        _observe(work, o, j, k, max_q_step, active, lock_floor, tilted, start)
+        _observe(work, o, j, k, max_q_step, active, lock_floor, tilted, start, at_start)
     for j in range(m):  # every vehicle stepped, kept apart: under the condition, the step's loads would be masked ones
-        work[_ix(o, STEPPED, j)] = _step(work, o, j, dt, tilted, start)
+        work[_ix(o, STEPPED, j)] = _step(work, o, j, dt, tilted, start, at_start, at_middle, at_end)
     for j in range(m):
         if (k < work[_ix(o, LAST_STEP, j)]) if stored else (work[_ix(o, LAST, j)] >= 2 * k + 2):
             work[_ix(o, P, j)] = work[_ix(o, STEPPED, j)]
@@ -270,10 +288,11 @@ def _start(work, o, m, members, per_vehicle, fresh):
 def _stored_sample(work, o, m, i, s, same, g, q, rho, v, ca, cna, cma, cmq, clp, cl0):
     """The roll equation's terms of a block's vehicles at stored sample i into slot s; `same`:
     they share trajectory g and their mass properties, so its terms are computed once."""
-    if same:
+    if same:  # the shared terms into member 0's rows only (_shared)
         terms = _flight_terms_of(work, o, 0, q[g, i], rho[g, i], v[g, i], cna[g, i], cma[g, i], cmq[g, i], clp[g, i], cl0[g, i])
+        _set_shared_terms(work, o, 0, s, terms, q[g, i])
         for j in range(m):
-            _set_terms(work, o, j, s, terms, q[g, i], ca[g, i])
+            _set_own_terms(work, o, j, s, terms, ca[g, i])
     else:
         for j in range(m):
             t = int(work[_ix(o, TRAJ, j)])
@@ -307,25 +326,29 @@ def _stored_kernel(
         _start(work, o, m, members, per_vehicle, fresh)
         for j in range(m):
             work[_ix(o, TRAJ, j)], work[_ix(o, LAST_STEP, j)] = traj[members[j]], last_step[traj[members[j]]]
-        g, mq, tilted = traj[members[0]], max_q_step[traj[members[0]]], _tilted(work, o, m)
+        g, mq, tilted, same = traj[members[0]], max_q_step[traj[members[0]]], _tilted(work, o, m), block_same[b] > 0
         for k in range(n_steps + 1):
             for s in range(0 if k == 0 else 1, 3 if k < n_steps else 1):
                 flight = (q, rho, v, ca, cna, cma, cmq, clp, cl0)
                 if s == 0:  # a slot number the compiler sees as a constant (see _sample)
-                    _stored_sample(work, o, m, 2 * k, 0, block_same[b] > 0, g, *flight)
+                    _stored_sample(work, o, m, 2 * k, 0, same, g, *flight)
                 elif s == 1:
-                    _stored_sample(work, o, m, 2 * k + 1, 1, block_same[b] > 0, g, *flight)
+                    _stored_sample(work, o, m, 2 * k + 1, 1, same, g, *flight)
                 elif start_slot(k) == 0:  # the step's end
-                    _stored_sample(work, o, m, 2 * k + 2, 2, block_same[b] > 0, g, *flight)
+                    _stored_sample(work, o, m, 2 * k + 2, 2, same, g, *flight)
                 else:
-                    _stored_sample(work, o, m, 2 * k + 2, 0, block_same[b] > 0, g, *flight)
+                    _stored_sample(work, o, m, 2 * k + 2, 0, same, g, *flight)
             if keep:
                 for j in range(m):
                     history[members[j], k] = work[_ix(o, P, j)]
-            if tilted:
-                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, True)
+            if tilted and same:  # literal flags: the block's loops compiled for each
+                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, True, True)
+            elif tilted:
+                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, True, False)
+            elif same:
+                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, False, True)
             else:
-                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, False)
+                _observe_and_step(work, o, m, k, mq, lock_floor, dt, True, False, False)
         for r in range(N_OBS):
             for j in range(m):
                 obs[r, members[j]] = work[_ix(o, OBSERVED + r, j)]

@@ -113,9 +113,9 @@ def _fused_kernel(
                 if work[_ix(o, ASIDE, j)] > 0.0:
                     work[_ix(o, K_MAX, j)] = k
             if tilted:
-                _observe_and_step(work, o, m, k, k, lock_floor, dt, False, True)
+                _observe_and_step(work, o, m, k, k, lock_floor, dt, False, True, False)
             else:
-                _observe_and_step(work, o, m, k, k, lock_floor, dt, False, False)
+                _observe_and_step(work, o, m, k, k, lock_floor, dt, False, False, False)
             observe.keep_aside(work, o, m, np.int64(ROW), np.int64(ASIDE), np.int64(OBSERVED), np.int64(KEPT))
             running = 0
             for j in range(m):  # apart: a count in a loop above keeps it from vectorising
