@@ -298,7 +298,7 @@ def test_blocks_share_a_max_q_step_and_say_which_share_all(n, n_traj, kinds, see
     """roll._blocks: lexsort's order (by max-q step, trajectory, mass properties), cut into
     blocks of at most BLOCK with one max-q step each; `same` where every vehicle of the block
     has its first one's trajectory and mass properties (the definition, vehicle by vehicle)."""
-    from tolerance.physics import roll
+    from tolerance.physics import roll, roll_terms
     from tolerance.physics.offset_frame import N_VEHICLE, WEIGHT
 
     rng = np.random.default_rng(seed)
@@ -307,7 +307,7 @@ def test_blocks_share_a_max_q_step_and_say_which_share_all(n, n_traj, kinds, see
     per_vehicle[: WEIGHT + 1] = rng.integers(0, kinds, n)  # a few distinct sets of mass properties
     order, lo, hi, same = roll._blocks(traj, max_q, per_vehicle)
     np.testing.assert_array_equal(order, np.lexsort((*per_vehicle[WEIGHT::-1], traj, max_q[traj])))
-    assert lo[0] == 0 and hi[-1] == n and np.all(lo[1:] == hi[:-1]) and np.all(hi - lo <= roll.BLOCK)
+    assert lo[0] == 0 and hi[-1] == n and np.all(lo[1:] == hi[:-1]) and np.all(hi - lo <= roll_terms.BLOCK)
     props = np.vstack([traj, per_vehicle[: WEIGHT + 1]])[:, order]
     for a, b, s in zip(lo, hi, same):
         assert np.unique(max_q[traj[order[a:b]]]).size == 1

@@ -18,28 +18,10 @@ from tolerance.physics.block_kernels import block_kernel, inlined, run_blocks
 from tolerance.physics.observe import N_OBS, RollResult, new_observations
 from tolerance.physics.offset_frame import RollVehicles
 from tolerance.physics.point_mass import C_SAMPLE_STEP, END, MID, S_COEFFICIENTS, S_Q, S_RHO, S_V
-from tolerance.physics.roll import (
-    ASIDE,
-    BLOCK,
-    K_MAX,
-    K_TOP,
-    KEPT,
-    LAST,
-    N_FUSED,
-    N_TERMS,
-    OBSERVED,
-    PM,
-    Q_TOP,
-    QBAR,
-    ROW,
-    TERMS,
-    _flight_terms_of,
-    _ix,
-    _observe_and_step,
-    _set_terms,
-    _start,
-    _tilted,
-    start_slot,
+from tolerance.physics.roll import _observe_and_step, _tilted, start_slot
+from tolerance.physics.roll_terms import (  # fmt: skip
+    ASIDE, BLOCK, K_MAX, K_TOP, KEPT, LAST, N_FUSED, N_TERMS, OBSERVED, PM, Q_TOP, QBAR, ROW, TERMS, _flight_terms_of, _ix,
+    _set_terms, _start,
 )
 from tolerance.physics.trajectory import PointMasses
 
