@@ -13,9 +13,9 @@ inside, so that the inner loops run across the block in SIMD and blocks spread o
   them, with the functions of this module.
 
 Both make the same steps with the same functions, so a vehicle's figures do not depend on the
-kernel, to the bit; the rows of their blocks and the terms that go into them are
-tolerance.physics.roll_terms'. Besides p they keep, per vehicle, the figures the classifier needs, so that
-a large batch never stores histories.
+kernel, to the bit (the rows of their blocks and the terms in them: tolerance.physics.roll_terms).
+Besides p they keep, per vehicle, the figures the classifier needs, so that a large batch never
+stores histories.
 
 The loops over vehicles vectorise by the rules of docs/batched-kernels.md ("What numba needs
 to vectorise these loops"): a block's state is a flat argument indexed by `flat_index`, loops
@@ -174,7 +174,7 @@ def _tilted(work, o, m):
 def _stored_sample(work, o, m, i, s, same, g, q, rho, v, ca, cna, cma, cmq, clp, cl0):
     """The roll equation's terms of a block's vehicles at stored sample i into slot s; `same`:
     they share trajectory g and their mass properties, so its terms are computed once."""
-    if same:  # the shared terms into member 0's rows only (_shared)
+    if same:  # the shared terms into member 0's rows only (_terms_of)
         terms = _flight_terms_of(work, o, 0, q[g, i], rho[g, i], v[g, i], cna[g, i], cma[g, i], cmq[g, i], clp[g, i], cl0[g, i])
         _set_shared_terms(work, o, 0, s, terms, q[g, i])
         for j in range(m):
