@@ -33,28 +33,11 @@ from tolerance.physics.offset_frame import (  # fmt: skip
     P0, Q_IM, Q_RE, ROLL_DJ, ROLL_XY, ROLL_XZ, ROLL_YZ, TILT_Y, TILT_Z, TILTED, WEIGHT, RollVehicles,
 )
 from tolerance.physics.roll_terms import (  # fmt: skip
-    ACCEL, ALPHA0, BETA0, BLOCK, DAMP, LAST, LAST_STEP, LOAD, MU, N_STORED, OBSERVED, P, PCR, PER_PCR, ROW,
-    STEPPED, TERMS, N_TERMS, TORQUE, TRAJ, _flight_terms_of, _ix, _set_own_terms, _set_shared_terms, _set_terms, _start,
+    ACCEL, ALPHA0, BETA0, BLOCK, LAST, LAST_STEP, N_STORED, N_TERMS, OBSERVED, P, ROW, STEPPED, TERMS, TRAJ,
+    _flight_terms_of, _ix, _set_own_terms, _set_shared_terms, _set_terms, _shared_terms, _start, _terms_of,
 )
 from tolerance.physics.trajectory import FlightConditions
 from tolerance.physics.trim import inertial_roll_acceleration, lateral_load_factor, rolling_trim_alpha, rolling_trim_tilted
-
-
-@inlined
-def _shared_terms(work, o, j, s):
-    """(1 / p_cr, mu, the damping, the torque, g_N's factor, p_cr) of member j at slot s."""
-    row = TERMS + s * N_TERMS
-    return (work[_ix(o, row + PER_PCR, j)], work[_ix(o, row + MU, j)], work[_ix(o, row + DAMP, j)],
-            work[_ix(o, row + TORQUE, j)], work[_ix(o, row + LOAD, j)], work[_ix(o, row + PCR, j)])  # fmt: skip
-
-
-@inlined
-def _terms_of(work, o, j, s, shared):
-    """_shared_terms of member j at slot s: `shared` where the block shares them (read before
-    its loops: a value in a register), None to read the member's own."""
-    if shared is None:
-        return _shared_terms(work, o, j, s)
-    return shared
 
 
 @inlined

@@ -116,6 +116,24 @@ def _set_shared_terms(work, o, j, s, flight_terms, q):
 
 
 @inlined
+def _shared_terms(work, o, j, s):
+    """(1 / p_cr, mu, the damping, the torque, g_N's factor, p_cr) of member j at slot s, as
+    _set_shared_terms stores them."""
+    row = TERMS + s * N_TERMS
+    return (work[_ix(o, row + PER_PCR, j)], work[_ix(o, row + MU, j)], work[_ix(o, row + DAMP, j)],
+            work[_ix(o, row + TORQUE, j)], work[_ix(o, row + LOAD, j)], work[_ix(o, row + PCR, j)])  # fmt: skip
+
+
+@inlined
+def _terms_of(work, o, j, s, shared):
+    """_shared_terms of member j at slot s: `shared` where the block shares them (read before
+    its loops: a value in a register), None to read the member's own."""
+    if shared is None:
+        return _shared_terms(work, o, j, s)
+    return shared
+
+
+@inlined
 def _set_own_terms(work, o, j, s, flight_terms, ca):
     """The terms of vehicle j at slot s that its asymmetry makes its own: alpha_0 and beta_0
     (Eqs. 11-12, each C_m_alpha times a sum) and the roll acceleration (times dY)."""
