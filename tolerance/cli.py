@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import errno
+import gc
 import json
 import os
 import re
@@ -98,6 +99,10 @@ def cmd_bench(args) -> int:
 
 
 def cmd_run(args) -> int:
+    if args.jobs > 1 and args.backend == "loky" and not args.dry_run:
+        from tolerance.campaign.workers import start_pool
+
+        start_pool(args.jobs, "tolerance.campaign.runner")  # while this process reads and checks the campaign
     overrides = list(args.set or [])
     overrides += [f"samples={args.samples}"] if args.samples is not None else []
     overrides += [f"seed={args.seed}"] if args.seed is not None else []
@@ -226,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     except SpecError as exc:
         return _fail(args, str(exc))
     except (KeyboardInterrupt, Terminated) as exc:
-        _stop_workers()
+        _stop_workers()  # before the message: a worker mid-chunk stops now
         what = "interrupted" if isinstance(exc, KeyboardInterrupt) else "terminated (SIGTERM)"
         hint = getattr(args, "resume_hint", None)
         print(f"tolerance {args.command}: {what}" + (f"; finish the run with: {hint}" if hint else ""), file=sys.stderr)
@@ -235,10 +240,10 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_USAGE
     except Exception as exc:  # noqa: BLE001 - the one place where any failure becomes a message
-        _stop_workers()
         return _fail(args, _explain(exc, getattr(args, "resume_hint", None)))
     finally:
         restore()
+        _stop_workers()  # idle by now (a killed worker is one loky would stop at exit, taking its time)
 
 
 MESSAGE_CHARS = 2000  # an error paragraph longer than this is cut (a document's value may be megabytes)
@@ -295,10 +300,23 @@ def _handle_sigterm():
 
 
 def _stop_workers() -> None:
+    if "joblib" not in sys.modules:  # no pool, and a command that needs none is not slowed by joblib's import
+        return
     from tolerance.campaign.workers import shutdown_workers
 
     shutdown_workers()
 
 
+def entry() -> int:
+    """The console script `tolerance` (and `python -m tolerance.cli`): main(), then an exit
+    without the interpreter's last garbage collections, which walk every object numba, scipy
+    and pandas made (about 0.3 s) to free memory the process is about to return. gc.freeze
+    here, not in main(): in a process that goes on (the tests, a notebook) it would keep
+    garbage for good."""
+    code = main()
+    gc.freeze()
+    return code
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(entry())

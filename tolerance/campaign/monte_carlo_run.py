@@ -71,8 +71,7 @@ def run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, manifest:
                         for key in totals:
                             totals[key] += done[key]
                 note["detail"] = f"{computed:,} vehicles in {len(todo)} chunks" + (f", {reused} done before" if reused else "")
-            with phases.phase("aggregate_s", "aggregation"):
-                samples = store.concatenate_chunks(paths, run_dir / store.SAMPLES)
+            with phases.phase("aggregate_s", "aggregation"), store.concatenated_chunks(paths, run_dir / store.SAMPLES) as samples:
                 tables = probability_tables(samples, campaign)
             truth = _truth_check(campaign, vehicle, samples, run_dir, jobs, backend, flight, phases)
     finally:

@@ -182,7 +182,7 @@ def _model_seconds(model, campaign: CampaignSpec, vehicle: VehicleConfig, flight
 
 def _aggregate(frame: pd.DataFrame, campaign: CampaignSpec) -> None:
     """What the aggregation does with a sample table: its chunks read and written into one file
-    (store.concatenate_chunks), the probability tables."""
+    (store.concatenated_chunks), the probability tables."""
     data = io.BytesIO()
     frame.to_parquet(data, index=False)
     data.seek(0)

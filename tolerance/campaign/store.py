@@ -23,6 +23,7 @@ import hashlib
 import json
 import os
 import re
+import threading
 import time
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
@@ -310,26 +311,36 @@ def discard_chunk(path: Path) -> None:
             os.replace(item, item.with_name(f"{item.name}.damaged"))
 
 
-def concatenate_chunks(paths: list[Path], out: Path) -> pd.DataFrame:
-    """Write the chunk files, in order, into one parquet file (atomic); the samples as a frame,
-    the file's contents without reading it back."""
+@contextmanager
+def concatenated_chunks(paths: list[Path], out: Path):
+    """The chunk files, in order, as one frame (the samples), while a thread writes them into
+    one parquet file `out` (atomic; the frame is its contents, not read back, and what the
+    caller computes from it overlaps the write, which releases the interpreter). On leaving,
+    the write is over: `out` is whole, or absent and its error raised."""
     tables = []
+    for path in paths:
+        try:
+            tables.append(pq.read_table(path))
+        except (OSError, pa.ArrowException) as exc:
+            raise SpecError(f"checkpoint {path} became unreadable ({exc}); run again with --resume to recompute it") from None
+    failed: list[BaseException] = []
 
     def write(tmp: Path) -> None:
-        writer = None
-        try:
-            for path in paths:
-                try:
-                    table = pq.read_table(path)
-                except (OSError, pa.ArrowException) as exc:
-                    raise SpecError(f"checkpoint {path} became unreadable ({exc}); run again with --resume to recompute it") from None
-                if writer is None:
-                    writer = pq.ParquetWriter(tmp, table.schema, use_dictionary=dictionary_columns(table.schema))
+        with pq.ParquetWriter(tmp, tables[0].schema, use_dictionary=dictionary_columns(tables[0].schema)) as writer:
+            for table in tables:
                 writer.write_table(table)
-                tables.append(table)
-        finally:
-            if writer is not None:
-                writer.close()
 
-    atomic_write(out, write)
-    return pa.concat_tables(tables).to_pandas()
+    def write_out() -> None:
+        try:
+            atomic_write(out, write)
+        except BaseException as exc:  # noqa: BLE001 - raised again in the caller's thread
+            failed.append(exc)
+
+    writer = threading.Thread(target=write_out, name="tolerance-write-samples")
+    writer.start()
+    try:
+        yield pa.concat_tables(tables).to_pandas()
+    finally:
+        writer.join()
+    if failed:
+        raise failed[0]

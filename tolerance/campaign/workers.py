@@ -5,20 +5,26 @@ joblib's loky workers outlive their parent: they wait for work for minutes after
 worker of a run's pool starts, before its first task (the pool's initializer, `loky_config`), a
 thread that ends the process once the run that created it is gone; and the CLI, on SIGTERM or
 Ctrl-C, stops the pool before it exits (shutdown_workers). Dask workers have their nanny.
+
+A worker's start is its imports (scipy.stats, pandas, numba, the models: about 2 s of CPU), so
+`tolerance run --jobs N` starts its pool first (start_pool), on the core its own start-up
+leaves idle; the run's first parallel call waits for that start and reuses the pool.
 """
 
 from __future__ import annotations
 
+import importlib
 import multiprocessing
 import os
 import sys
 import threading
 import time
 
-from joblib import parallel_config
+from joblib import Parallel, delayed, parallel_config
 
 POLL_S = 0.2  # how often a worker looks at its parent
 EXIT_ORPHANED = 70  # a worker's exit status when its run is gone
+_starting: list[threading.Thread] = []  # start_pool's thread, until a run's first parallel call
 
 
 def end_with_parent() -> None:
@@ -39,8 +45,38 @@ def end_with_parent() -> None:
 
 
 def loky_config() -> parallel_config:
-    """joblib's loky backend with workers that end with the run."""
+    """joblib's loky backend with workers that end with the run (once start_pool's start is over:
+    one parallel call at a time)."""
+    while _starting:
+        _starting.pop().join()
+    return _pool_config()
+
+
+def _pool_config() -> parallel_config:
     return parallel_config(backend="loky", initializer=end_with_parent)
+
+
+def start_pool(jobs: int, module: str) -> None:
+    """Start, in the background, the loky pool of `jobs` workers that loky_config's calls with
+    n_jobs=jobs reuse, each worker importing `module` (what a chunk runs on) meanwhile. Whatever
+    goes wrong here is left to the run's own call, which starts the pool again and says what
+    failed."""
+
+    def start() -> None:
+        try:
+            with _pool_config():
+                Parallel(n_jobs=jobs)(delayed(_import)(module) for _ in range(jobs))
+        except Exception:  # noqa: BLE001 - said, if it lasts, by the run's own call
+            pass
+
+    thread = threading.Thread(target=start, name="tolerance-start-pool", daemon=True)
+    thread.start()
+    _starting.append(thread)
+
+
+def _import(module: str) -> None:
+    """In a worker: import `module` (None back: a module does not pickle)."""
+    importlib.import_module(module)
 
 
 def shutdown_workers() -> None:
