@@ -99,14 +99,14 @@ def cmd_bench(args) -> int:
 
 
 def cmd_run(args) -> int:
-    if args.jobs > 1 and args.backend == "loky" and not args.dry_run:
-        from tolerance.campaign.workers import start_pool
-
-        start_pool(args.jobs, "tolerance.campaign.runner")  # while this process reads and checks the campaign
     overrides = list(args.set or [])
     overrides += [f"samples={args.samples}"] if args.samples is not None else []
     overrides += [f"seed={args.seed}"] if args.seed is not None else []
     campaign = api.Campaign.from_yaml(args.config, overrides)
+    if args.jobs > 1 and args.backend == "loky" and not args.dry_run:
+        from tolerance.campaign.workers import start_pool
+
+        start_pool(args.jobs, "tolerance.campaign.runner")  # while this process imports the run's modules and warms up
     out = Path(args.out) if args.out else campaign.default_out()
     args.resume_hint = " ".join(
         ["tolerance run", str(args.config), "--out", str(out), "--resume"]
