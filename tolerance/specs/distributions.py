@@ -25,6 +25,11 @@ from tolerance.specs.vehicle import Positive, Spec
 
 # Truncation bounds further than this many std from the mean leave no probability to sample.
 MAX_TRUNCATION_SIGMA = 30.0
+# A truncation interval narrower than this many std is a uniform on it to within its width times
+# its distance from the mean (in std) in density, and scipy's inverse CDF of it loses its
+# digits: at 1e-6 std it is within 1e-9 of the interval, at 1e-12 within 3e-4, beyond 1e-16 it
+# returns the mean's side (tests/unit/test_truncnormal.py).
+MIN_TRUNCATION_WIDTH_SIGMA = 1e-6
 
 
 # Uniforms are kept in [U_MIN, U_MAX] so that every inverse CDF is finite (tolerance.campaign.sampling).
@@ -196,6 +201,9 @@ class TruncNormal(Bounded):
                 f"[low, high] = [{self.low}, {self.high}] lies more than {MAX_TRUNCATION_SIGMA:g} std "
                 f"from the mean {self.mean}: it holds no probability to sample"
             )
+        if b - a < MIN_TRUNCATION_WIDTH_SIGMA:  # short enough to be shown whole (tolerance.specs.loading)
+            raise ValueError(f"[low, high] is only {b - a:.2g} std wide (below {MIN_TRUNCATION_WIDTH_SIGMA:g}): a uniform "
+                             "there; use dist: uniform with its low and high")  # fmt: skip
         return self
 
     width_field: ClassVar[str] = "std"  # the bounds stay

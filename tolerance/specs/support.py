@@ -84,6 +84,9 @@ def _crossing(where: str, what: str, log_p: float, bound: bool = False) -> str |
     """Refuse a constraint crossed with a probability above e^LOG_CROSSING; else, when it can be
     crossed with a probability above e^LOG_UNMENTIONED, the note for the warning: what, and the
     probability (or a bound on it)."""
+    if math.isnan(log_p):  # a tail its distribution's functions do not resolve: nothing to state it by
+        raise SpecError(f"`{where}`: the probability of {what} cannot be computed for these parameters (not a number); "
+                        "state the tolerance with parameters of ordinary size, or another distribution")  # fmt: skip
     if log_p <= LOG_UNMENTIONED:  # -inf too: never crossed
         return None
     exponent = log_p / math.log(10.0)
