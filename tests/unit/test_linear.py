@@ -217,6 +217,9 @@ def test_a_step_beyond_rk4_stability_is_refused(reference, flight):
     with pytest.raises(SpecError, match=r"numerics\.linear_step_s.*roll rate a vehicle reached"):
         linear.outcomes(make_batch(inside, {"asymmetry.cn0": [0.03]}), flight)
     assert linear.outcomes(make_batch(reference, {"asymmetry.cn0": [0.03]}), flight)["p_max_q_rad_s"].iloc[0] > 90.0
+    # a trim moment no re-entry vehicle has, which no step holds: the tolerances are named first
+    with pytest.raises(SpecError, match=r"the run diverged; check the tolerances' ranges.*or choose a shorter step"):
+        linear.outcomes(make_batch(reference, {"asymmetry.cn0": [1e300]}), flight)
 
 
 # --- batches -----------------------------------------------------------------------------------
