@@ -7,9 +7,9 @@ thread that ends the process once the run that created it is gone; and the CLI, 
 Ctrl-C, stops the pool before it exits (shutdown_workers). Dask workers have their nanny.
 
 A worker's start is its imports (scipy.stats, pandas, numba, the models: about 2 s of CPU), so
-`tolerance run --jobs N` starts its pool (start_pool) once the campaign is read and checked,
-while this process imports the run's modules and warms up its kernels; the run's first
-parallel call waits for that start and reuses the pool.
+`tolerance run --jobs N` (not --resume) starts its pool (start_pool) once the campaign is read
+and checked, while this process imports the run's modules and warms up its kernels; the run's
+first parallel call waits for that start and reuses the pool.
 """
 
 from __future__ import annotations
