@@ -23,8 +23,8 @@ import hashlib
 import json
 import os
 import re
-import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -323,24 +323,13 @@ def concatenated_chunks(paths: list[Path], out: Path):
             tables.append(pq.read_table(path))
         except (OSError, pa.ArrowException) as exc:
             raise SpecError(f"checkpoint {path} became unreadable ({exc}); run again with --resume to recompute it") from None
-    failed: list[BaseException] = []
 
     def write(tmp: Path) -> None:
         with pq.ParquetWriter(tmp, tables[0].schema, use_dictionary=dictionary_columns(tables[0].schema)) as writer:
             for table in tables:
                 writer.write_table(table)
 
-    def write_out() -> None:
-        try:
-            atomic_write(out, write)
-        except BaseException as exc:  # noqa: BLE001 - raised again in the caller's thread
-            failed.append(exc)
-
-    writer = threading.Thread(target=write_out, name="tolerance-write-samples")
-    writer.start()
-    try:
+    with ThreadPoolExecutor(1, thread_name_prefix="tolerance-write-samples") as pool:  # left only once the write is over
+        written = pool.submit(atomic_write, out, write)
         yield pa.concat_tables(tables).to_pandas()
-    finally:
-        writer.join()
-    if failed:
-        raise failed[0]
+    written.result()  # its error, when the caller had none

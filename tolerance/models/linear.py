@@ -43,13 +43,11 @@ def check_step(batch: Batch, stiffness: np.ndarray, vehicles: RollVehicles, roll
     if roll_rate_rad_s is None:
         raise SpecError(f"{field}: its fastest angular mode along the trajectory ({fastest:.0f} rad/s) allows at most "
                         f"{largest:.4g} s; choose a shorter step")  # fmt: skip
-    if largest > 1e-6:
-        raise SpecError(f"{field} at the roll rate a vehicle reached ({np.max(roll_rate_rad_s):.3g} rad/s): at most "
-                        f"{largest:.4g} s is stable there; choose a shorter step")  # fmt: skip
     # a roll rate no step holds: inputs far beyond a re-entry vehicle's as likely as a long step
-    raise SpecError(f"{field} at the roll rate a vehicle reached ({np.max(roll_rate_rad_s):.3g} rad/s): the run diverged; "
-                    "check the tolerances' ranges (an asymmetry, a roll torque or an inertia far beyond a re-entry "
-                    "vehicle's; `tolerance validate` lists them), or choose a shorter step")  # fmt: skip
+    there = (f"at most {largest:.4g} s is stable there; choose a shorter step" if largest > 1e-6 else
+             "the run diverged; check the tolerances' ranges (an asymmetry, a roll torque or an inertia far beyond a "
+             "re-entry vehicle's; `tolerance validate` lists them), or choose a shorter step")  # fmt: skip
+    raise SpecError(f"{field} at the roll rate a vehicle reached ({np.max(roll_rate_rad_s):.3g} rad/s): {there}")
 
 
 class StoredRun(NamedTuple):

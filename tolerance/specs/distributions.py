@@ -27,8 +27,8 @@ from tolerance.specs.vehicle import Positive, Spec
 MAX_TRUNCATION_SIGMA = 30.0
 # A truncation interval narrower than this many std is a uniform on it to within its width times
 # its distance from the mean (in std) in density, and scipy's inverse CDF of it loses its
-# digits: at 1e-6 std it is within 1e-9 of the interval, at 1e-12 within 3e-4, beyond 1e-16 it
-# returns the mean's side (tests/unit/test_truncnormal.py).
+# digits: down to this width it is drawn within 1e-8 of the interval of what its density says
+# (tests/unit/test_truncnormal.py, which fails at 1e-9); far narrower, every sample at one value.
 MIN_TRUNCATION_WIDTH_SIGMA = 1e-6
 
 
