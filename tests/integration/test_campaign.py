@@ -108,7 +108,7 @@ def test_resume_after_a_kill_gives_the_same_files(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     deadline = time.time() + 120
-    while time.time() < deadline and proc.poll() is None and not list((out / "chunks").glob("*.parquet")):
+    while time.time() < deadline and proc.poll() is None and not list((out / "chunks").glob("*.arrow")):
         time.sleep(0.05)
     proc.send_signal(signal.SIGKILL)
     proc.wait()

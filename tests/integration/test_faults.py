@@ -13,7 +13,7 @@ import time
 
 import pandas as pd
 import psutil
-import pyarrow.parquet as pq
+import pyarrow.feather as feather
 import pytest
 
 from tolerance.campaign import backends, store
@@ -48,8 +48,10 @@ def _overwrite(path, offset, data):
         f.write(data)
 
 
-def _data_page_offset(path):
-    return pq.ParquetFile(path).metadata.row_group(0).column(1).data_page_offset
+def _values_offset(path):
+    """Where column 1's values start in a chunk file (Arrow IPC: the buffer as it is in memory)."""
+    values = feather.read_table(path).column(1).chunk(0).buffers()[1].to_pybytes()
+    return path.read_bytes().index(values[:64])
 
 
 DAMAGES = {
@@ -57,7 +59,7 @@ DAMAGES = {
     "copy of another chunk": lambda c, other: shutil.copyfile(other, c),
     "copy of another chunk and its record": lambda c, other: (
         shutil.copyfile(other, c), shutil.copyfile(store.record_path(other), store.record_path(c))),
-    "garbage in a data page": lambda c, other: _overwrite(c, _data_page_offset(c) + 8, os.urandom(64)),
+    "garbage in a column's values": lambda c, other: _overwrite(c, _values_offset(c) + 8, os.urandom(64)),
     "truncated": lambda c, other: os.truncate(c, c.stat().st_size // 3),
     "record missing": lambda c, other: store.record_path(c).unlink(),
     "record garbled": lambda c, other: store.record_path(c).write_text("{not json"),
@@ -196,8 +198,8 @@ def test_dask_with_a_relative_out_writes_into_it(tmp_path, monkeypatch):
     finally:
         _end(cluster)
     assert code == 0, err
-    assert len(list((tmp_path / "client" / "run" / "chunks").glob("*.parquet"))) == 2
-    assert not list((tmp_path / "workers").rglob("*.parquet"))
+    assert len(list((tmp_path / "client" / "run" / "chunks").glob("*.arrow"))) == 2
+    assert not list((tmp_path / "workers").rglob("*.arrow"))
     assert main(["gate", str(tmp_path / "client" / "run")]) in (0, 1)
 
 
@@ -256,7 +258,7 @@ def _main_err(argv):
 @pytest.mark.parametrize(
     "exc, code, words",
     [
-        (OSError(errno.ENOSPC, "No space left on device", "chunks/00001.parquet"), 2, ["disk is full", "--resume"]),
+        (OSError(errno.ENOSPC, "No space left on device", "chunks/00001.arrow"), 2, ["disk is full", "--resume"]),
         (MemoryError(), 2, ["out of memory", "--resume"]),
         (KeyboardInterrupt(), 130, ["interrupted", "--resume"]),
         (ZeroDivisionError("division by zero"), 2, ["internal error", "ZeroDivisionError", "a bug"]),
@@ -297,7 +299,7 @@ def test_a_non_finite_outcome_fails_the_run_and_the_gate(finished_run, tmp_path)
     finally:
         unregister("analytical")
     assert code == 2 and "not finite" in err and "e.g. sample" in err and "p_max_q_rad_s = nan" in err
-    written = list((tmp_path / "run").glob("chunks/*.parquet"))
+    written = list((tmp_path / "run").glob("chunks/*.arrow"))
     assert len(written) < CHUNKS and all(store.record_path(p).exists() for p in written)  # not the failing one
     code, err = _main_err(["gate", str(tmp_path / "run")])
     assert code == 2 and "not complete" in err

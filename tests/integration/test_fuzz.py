@@ -22,6 +22,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import pyarrow.feather as feather
 import pyarrow.parquet as pq
 import pytest
 import yaml
@@ -174,7 +175,8 @@ def _assert_not_half_written(out: Path) -> None:
         pq.read_metadata(path)
     if (out / store.MANIFEST).exists():
         store.read_manifest(out)
-    for chunk in (out / "chunks").glob("*.parquet") if (out / "chunks").is_dir() else ():
+    for chunk in (out / "chunks").glob("*.arrow") if (out / "chunks").is_dir() else ():
+        feather.read_table(chunk)
         assert store.record_path(chunk).exists(), chunk
 
 

@@ -50,20 +50,20 @@ def test_a_users_lock_and_temporary_file_are_not_the_runs(tmp_path, capsys):
 def test_the_sweep_and_the_chunks_removal_touch_only_the_tools_names(tmp_path):
     run_dir = tmp_path / "run"
     (run_dir / "chunks").mkdir(parents=True)
-    ours = [run_dir / ".manifest.json.4242.tmp", run_dir / "chunks" / ".00001.parquet.17.tmp"]
+    ours = [run_dir / ".manifest.json.4242.tmp", run_dir / "chunks" / ".00001.arrow.17.tmp"]
     theirs = [run_dir / ".draft.tmp", run_dir / ".notes.txt.12.tmp", run_dir / "chunks" / ".mine.5.tmp"]
     for path in ours + theirs:
         path.write_text("x")
     store.sweep_temporaries(run_dir)
     assert [p.exists() for p in ours + theirs] == [False, False, True, True, True]
-    (run_dir / "chunks" / "00000.parquet").write_text("chunk")
+    (run_dir / "chunks" / "00000.arrow").write_text("chunk")
     (run_dir / "chunks" / "00000.json").write_text("{}")
     with pytest.raises(OSError):  # chunks/ keeps the user's file, so it stays
         store.remove_chunks(run_dir)
     assert tree(run_dir / "chunks") == [".mine.5.tmp"]
 
 
-@pytest.mark.parametrize("which", ["00000.parquet", "00000.json"])
+@pytest.mark.parametrize("which", ["00000.arrow", "00000.json"])
 def test_a_folder_in_place_of_a_chunk_or_record_is_recomputed(tmp_path, capsys, which):
     config = write_campaign(tmp_path, samples=2 * SEED_BLOCK, chunk_size=SEED_BLOCK, tables=[])
     out = tmp_path / "run"
@@ -75,7 +75,7 @@ def test_a_folder_in_place_of_a_chunk_or_record_is_recomputed(tmp_path, capsys, 
     (out / "chunks" / which / "inside").mkdir(parents=True)
     assert main(["run", str(config), "--out", str(out), "--resume", "--keep-chunks"]) == 0
     err = capsys.readouterr().err
-    assert "is recomputed" in err and "00000.parquet" in err
+    assert "is recomputed" in err and "00000.arrow" in err
     pd.testing.assert_frame_equal(pd.read_parquet(out / "samples.parquet"), samples)
     assert (out / "chunks" / f"{which}.damaged" / "inside").is_dir()  # moved aside, not deleted
     assert main(["gate", str(out)]) in (0, 1)

@@ -156,7 +156,7 @@ def test_a_resume_counts_only_what_it_computed(tmp_path, monkeypatch):
         patch.setattr(monte_carlo_run, "probability_tables", stop)
         with pytest.raises(KeyboardInterrupt):
             run(path, out)
-    assert len(list((out / "chunks").glob("*.parquet"))) == 3
+    assert len(list((out / "chunks").glob("*.arrow"))) == 3
     assert json.loads((out / store.MANIFEST).read_text())["status"] == "running"
     manifest = run(path, out, resume=True)
     assert (manifest["vehicles_computed"], manifest["chunks_computed"], manifest["chunks_reused"]) == (0, 0, 3)
@@ -214,7 +214,7 @@ def test_chunks_are_removed_once_complete_unless_kept(tmp_path, capsys):
     store.complete_run(tmp_path / "run")
     assert main(["gate", str(tmp_path / "run")]) in (0, 1)
     assert main(["run", str(path), "--out", str(tmp_path / "kept"), "--keep-chunks"]) == 0
-    assert len(list((tmp_path / "kept" / "chunks").glob("*.parquet"))) == 2
+    assert len(list((tmp_path / "kept" / "chunks").glob("*.arrow"))) == 2
     assert_same_results(tmp_path / "run", tmp_path / "kept")
 
 

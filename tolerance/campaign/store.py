@@ -2,8 +2,9 @@
 
     RUN_DIR/manifest.json        what made the run (hash, versions, seed) and its timings
     RUN_DIR/.tolerance.lock      held (flock) by the run that works in the directory
-    RUN_DIR/chunks/NNNNN.parquet one file per finished chunk (atomic rename), for --resume;
-                                 the folder is removed once the run is complete (--keep-chunks keeps it)
+    RUN_DIR/chunks/NNNNN.arrow   one file per finished chunk (Arrow's IPC file format, atomic
+                                 rename), for --resume; the folder is removed once the run is
+                                 complete (--keep-chunks keeps it)
     RUN_DIR/chunks/NNNNN.json    its record: sha256, size, rows, sample range, config hash
     RUN_DIR/samples.parquet      one row per vehicle
     RUN_DIR/lockin.parquet       the probability tables (the screen's; the truth's and its strata)
@@ -31,6 +32,7 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
+import pyarrow.feather as feather
 import pyarrow.parquet as pq
 
 from tolerance import __version__
@@ -111,7 +113,7 @@ def atomic_write(path: Path, write) -> None:
 
 TEMPORARY = re.compile(r"\.(?P<name>.+)\.\d+\.tmp")  # atomic_write's temporary files: .NAME.PID.tmp
 RUN_FILES = (MANIFEST, SAMPLES, LOCKIN, TRUTH, PROPOSAL)  # what a run writes into its directory
-CHUNK_FILE = re.compile(r"\d{5}\.(parquet|json)")  # what it writes into chunks/ (chunk_path, record_path)
+CHUNK_FILE = re.compile(r"\d{5}\.(arrow|json)")  # what it writes into chunks/ (chunk_path, record_path)
 
 
 def is_temporary(path: Path) -> bool:
@@ -153,7 +155,7 @@ def write_json(payload: dict, path: Path) -> None:
 
 
 def chunk_path(run_dir: Path, index: int) -> Path:
-    return run_dir / "chunks" / f"{index:05d}.parquet"
+    return run_dir / "chunks" / f"{index:05d}.arrow"
 
 
 def read_manifest(run_dir: Path) -> dict:
@@ -256,9 +258,11 @@ def record_path(chunk: Path) -> Path:
 
 
 def write_chunk(frame: pd.DataFrame, path: Path, start: int, stop: int, digest: str) -> None:
-    """The chunk's parquet file, then its record (each atomic): a chunk without a record, or
-    whose bytes differ from it, is never used (chunk_problem)."""
-    write_parquet(frame, path)
+    """The chunk's file, then its record (each atomic): a chunk without a record, or whose bytes
+    differ from it, is never used (chunk_problem). Arrow's IPC format, uncompressed: a checkpoint
+    is written and read back without encoding, and only samples.parquet, made of them, is."""
+    table = pa.Table.from_pandas(frame, preserve_index=False)
+    atomic_write(path, lambda tmp: feather.write_feather(table, tmp, compression="uncompressed"))
     data = path.read_bytes()
     record = {"sha256": hashlib.sha256(data).hexdigest(), "bytes": len(data), "rows": len(frame),
               "first_sample": start, "last_sample": stop - 1, "config_hash": digest}  # fmt: skip
@@ -320,7 +324,7 @@ def concatenated_chunks(paths: list[Path], out: Path):
     tables = []
     for path in paths:
         try:
-            tables.append(pq.read_table(path))
+            tables.append(feather.read_table(path))
         except (OSError, pa.ArrowException) as exc:
             raise SpecError(f"checkpoint {path} became unreadable ({exc}); run again with --resume to recompute it") from None
 
