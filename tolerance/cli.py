@@ -15,6 +15,7 @@ import re
 import signal
 import sys
 import threading
+import time
 import traceback
 import warnings
 from pathlib import Path
@@ -123,21 +124,36 @@ def cmd_run(args) -> int:
         plan = campaign.plan(out, **how)
         emit(args, plan, plan_lines(plan))
         return 0
-    startup_s = process_age_s()
+    startup_s = started_s()
     run = campaign.run(out, keep_chunks=args.keep_chunks, progress=None, **how)
     emit(args, {"run_dir": str(out), **run.manifest, "startup_s": startup_s}, printing.run_lines(run.manifest, out, startup_s))
     return 0
 
 
 def process_age_s() -> float | None:
-    """Seconds since this process started (the interpreter and the imports before a command's
-    work), from /proc; None where there is none."""
+    """Seconds since this process began, from /proc; None where there is none."""
     try:
         start_ticks = int(Path("/proc/self/stat").read_text().rpartition(")")[2].split()[19])
         uptime_s = float(Path("/proc/uptime").read_text().split()[0])
     except (OSError, ValueError, IndexError):
         return None
     return max(0.0, uptime_s - start_ticks / os.sysconf("SC_CLK_TCK"))
+
+
+# Python's own start before this module's import takes tens of ms; a process older than this at
+# the import ran another program before it became Python (a shell's exec: bash -c's last command).
+MAX_INTERPRETER_START_S = 1.0
+_IMPORTED = (time.perf_counter(), process_age_s())
+
+
+def started_s() -> float:
+    """Seconds this process took to get here (the interpreter and the imports before a command's
+    work): its age when this module was imported, and the time since. In a process that ran
+    another program first (its age then beyond MAX_INTERPRETER_START_S), the time since the
+    import only: the interpreter's own start, tens of ms, is left out rather than that program's."""
+    imported_at, age = _IMPORTED
+    before = age if age is not None and age <= MAX_INTERPRETER_START_S else 0.0
+    return before + time.perf_counter() - imported_at
 
 
 def cmd_gate(args) -> int:

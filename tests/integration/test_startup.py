@@ -4,6 +4,7 @@ that do load them only when they get to work. Behaviour, not a timing: each in a
 
 import json
 import re
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -53,12 +54,20 @@ def test_the_registry_names_the_external_model_as_its_spec_does():
     assert registry.EXTERNAL_MODEL == external.EXTERNAL_MODEL
 
 
-def test_the_start_up_a_run_prints_is_the_processs_age():
-    """process_age_s, which `run` prints beside its total: the seconds since the process began
-    (0.5 s of sleep before the call are in it)."""
-    code = "import time; time.sleep(0.5); from tolerance.cli import process_age_s; print(process_age_s())"
-    age = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout)
-    assert 0.5 <= age < 120
+def test_the_start_up_a_run_prints_counts_the_interpreter_and_not_a_program_before_it():
+    """started_s, which `run` prints beside its total: the seconds since the process began (0.5 s
+    of sleep before the import are in it), but not the seconds a shell spent in the same process
+    before it exec'd Python (`bash -c '...; tolerance run'` runs its last command so): /proc's
+    age of the process counts those, 1.5 s here."""
+    code = ("import time; time.sleep(0.5); from tolerance.cli import process_age_s, started_s; time.sleep(0.2); "
+            "print(process_age_s(), started_s())")  # fmt: skip
+    direct = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    after_exec = subprocess.run(["bash", "-c", f"sleep 1.5; exec {shlex.quote(sys.executable)} -c {shlex.quote(code)}"],
+                                capture_output=True, text=True, check=True).stdout.split()  # fmt: skip
+    age, started = map(float, direct)
+    assert 0.7 <= started <= age + 0.01 and age < 120
+    age, started = map(float, after_exec)
+    assert age >= 1.5 + 0.2 and 0.2 <= started < 1.0
 
 
 def test_run_prints_its_start_up_beside_its_total(tmp_path, capsys):
