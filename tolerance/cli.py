@@ -104,12 +104,13 @@ def cmd_run(args) -> int:
     overrides += [f"samples={args.samples}"] if args.samples is not None else []
     overrides += [f"seed={args.seed}"] if args.seed is not None else []
     campaign = api.Campaign.from_yaml(args.config, overrides)
-    # A run's workers start while this process imports the run's modules and warms up; not for
-    # --resume, which may find the run complete (workers started for nothing slow its answer).
+    # A run's workers (jobs - 1: this process is one) start while this process imports the run's
+    # modules and warms up; not for --resume, which may find the run complete (workers started
+    # for nothing slow its answer).
     if args.jobs > 1 and args.backend == "loky" and not (args.dry_run or args.resume):
         from tolerance.campaign.workers import start_pool
 
-        start_pool(args.jobs, "tolerance.campaign.runner")
+        start_pool(args.jobs - 1, "tolerance.campaign.runner")
     out = Path(args.out) if args.out else campaign.default_out()
     args.resume_hint = " ".join(
         ["tolerance run", str(args.config), "--out", str(out), "--resume"]

@@ -70,7 +70,8 @@ def build_parser() -> argparse.ArgumentParser:
                  " (README, 'Tolerance campaigns').")  # fmt: skip
     _common(p, config=CAMPAIGN_FILE, example=CAMPAIGN_SET)
     p.add_argument("--out", metavar="DIR", help="run directory (default runs/<campaign name>)")
-    p.add_argument("--jobs", type=int, default=1, help="worker processes; results do not depend on it (default 1)")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="chunks at a time: this process and N - 1 worker processes (loky); results do not depend on it (default 1)")
     p.add_argument("--samples", type=int, help="override the campaign's samples (default: the campaign's)")
     p.add_argument("--seed", type=int, help="override the campaign's seed (default: the campaign's)")
     p.add_argument("--resume", action="store_true",

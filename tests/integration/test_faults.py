@@ -144,7 +144,8 @@ def test_no_worker_outlives_a_killed_run(tmp_path, kill):
     sig, mid_run = KILLS[kill]
     path = write_campaign(tmp_path, samples=40 * SEED_BLOCK)
     out = tmp_path / "run"
-    proc = subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out), "--jobs", "2"],
+    # --jobs 3: this process and two workers
+    proc = subprocess.Popen([sys.executable, "-m", "tolerance.cli", "run", str(path), "--out", str(out), "--jobs", "3"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)  # fmt: skip
     parent = psutil.Process(proc.pid)
     deadline, children = time.time() + 120, []

@@ -1,47 +1,68 @@
-"""The run's pool, started before the run needs it (tolerance.campaign.workers.start_pool), is
-the pool the run's parallel calls use; and the sample table written while the caller computes
-from it (tolerance.campaign.store.concatenated_chunks) is the chunks' table, or no file."""
+"""A run's calls go to this process and to its pool (tolerance.campaign.workers): each call
+once, its result back with its index; the pool started before the run needs it (start_pool)
+is the pool the calls use; a call's error is raised and the pool stopped. And the sample table
+written while the caller computes from it (tolerance.campaign.store.concatenated_chunks) is the
+chunks' table, or no file."""
 
 from __future__ import annotations
 
 import os
 import sys
+import time
 
 import numpy as np
 import pandas as pd
 import pytest
-from joblib import Parallel, delayed
-from joblib.externals.loky import reusable_executor
-
-from tolerance.campaign import store
-from tolerance.campaign.workers import loky_config, shutdown_workers, start_pool
+from tolerance.campaign import store, workers
+from tolerance.campaign.workers import here_and_on_workers, shutdown_workers, start_pool
 
 PROBED = "tolerance.campaign.tables"  # a module this file does not import: in a worker only if start_pool imported it
 
 
-def _probe() -> tuple[int, bool]:
-    return os.getpid(), PROBED in sys.modules
+def _probe(i: int, seconds: float = 0.0) -> tuple[int, int, bool]:
+    time.sleep(seconds)
+    return i, os.getpid(), PROBED in sys.modules
+
+
+def _fail(i: int) -> None:
+    raise ValueError(f"call {i} failed")
 
 
 def test_the_started_pool_is_the_runs_pool_with_its_imports_done():
     shutdown_workers()  # no pool of an earlier test
     start_pool(2, PROBED)
-    with loky_config():  # waits for the start
-        started = set(reusable_executor._executor._processes)
-        probed = Parallel(n_jobs=2)(delayed(_probe)() for _ in range(8))
-    assert len(started) == 2 and {pid for pid, _ in probed} <= started
-    assert all(imported for _, imported in probed)
+    got = list(here_and_on_workers([(_probe, (i, 0.05)) for i in range(24)], 3))
+    started = set(workers._pools[0]._processes)
+    assert sorted(index for index, _ in got) == list(range(24)) and all(index == i for index, (i, _, _) in got)
+    places = {pid for _, (_, pid, _) in got}
+    assert len(started) == 2 and os.getpid() in places and places - {os.getpid()} <= started
+    assert all(imported for _, (_, pid, imported) in got if pid != os.getpid())
     shutdown_workers()
 
 
-def test_a_pool_that_cannot_start_leaves_the_run_its_own_call(capfd):
+def test_a_pool_that_cannot_start_leaves_the_run_its_own_calls(capfd):
     shutdown_workers()
     start_pool(2, "tolerance.no_such_module")
-    with loky_config():
-        probed = Parallel(n_jobs=2)(delayed(_probe)() for _ in range(4))
-    assert len(probed) == 4 and not any(imported for _, imported in probed)
+    got = list(here_and_on_workers([(_probe, (i,)) for i in range(6)], 3))
+    assert sorted(index for index, _ in got) == list(range(6))
     assert "Traceback" not in capfd.readouterr().err
     shutdown_workers()
+
+
+def test_a_single_call_runs_here_without_a_pool():
+    shutdown_workers()
+    assert [(index, pid) for index, (_, pid, _) in here_and_on_workers([(_probe, (0,))], 4)] == [(0, os.getpid())]
+    assert not workers._pools
+
+
+@pytest.mark.parametrize("failing, where", [(0, "on the worker"), (1, "here")])
+def test_a_calls_error_is_raised_and_stops_the_pool(failing, where):
+    """With jobs 2, the pool is given call 0 first and this process takes call 1."""
+    shutdown_workers()
+    calls = [(_fail, (i,)) if i == failing else (_probe, (i, 0.3)) for i in range(6)]
+    with pytest.raises(ValueError, match=f"call {failing} failed"):
+        list(here_and_on_workers(calls, 2))
+    assert not workers._pools, f"a call's error {where} left the pool running"
 
 
 def _chunks(tmp_path, sizes):
@@ -49,8 +70,8 @@ def _chunks(tmp_path, sizes):
     frames, paths, start = [], [], 0
     for i, size in enumerate(sizes):
         frame = pd.DataFrame({"sample_id": np.arange(start, start + size), "x": rng.normal(size=size), "locked_in": rng.random(size) < 0.1})
-        path = tmp_path / f"{i:05d}.parquet"
-        store.write_parquet(frame, path)
+        path = tmp_path / f"{i:05d}.arrow"
+        store.write_chunk(frame, path, start, start + size, "digest")
         frames.append(frame)
         paths.append(path)
         start += size

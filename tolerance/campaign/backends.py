@@ -1,14 +1,17 @@
-"""Where a run's chunks and truth runs go: joblib's loky workers on this machine, or a Dask
-cluster (`--backend dask --scheduler ADDRESS`), checked before any work starts."""
+"""Where a run's chunks and truth runs go: this process and loky workers on this machine
+(tolerance.campaign.workers), or a Dask cluster (`--backend dask --scheduler ADDRESS`, through
+joblib), checked before any work starts."""
 
 from __future__ import annotations
 
 import logging
 import re
+from collections.abc import Iterator, Sequence
+from contextlib import nullcontext
 
-from joblib import parallel_config
+from joblib import Parallel, delayed, parallel_config
 
-from tolerance.campaign.workers import loky_config
+from tolerance.campaign.workers import Call, here_and_on_workers
 from tolerance.specs.loading import SpecError
 
 DASK_WAIT_S = 10  # for the scheduler to answer, and for its first worker
@@ -31,8 +34,9 @@ def check_scheduler(backend: str, scheduler: str | None) -> None:
 
 
 def backend_config(backend: str, scheduler: str | None):
-    """(the Dask client or None, the joblib parallel_config) of `--backend`; SpecError, naming
-    what to do, for a scheduler that cannot be reached or has no workers."""
+    """(the Dask client or None, the configuration run_calls runs under: joblib's for Dask,
+    nothing for loky) of `--backend`; SpecError, naming what to do, for a scheduler that cannot
+    be reached or has no workers."""
     if backend == "dask":
         check_scheduler(backend, scheduler)
         try:
@@ -58,4 +62,20 @@ def backend_config(backend: str, scheduler: str | None):
         return client, parallel_config(backend="dask")
     if backend != "loky":
         raise SpecError(f"--backend must be loky or dask, got {backend!r}")
-    return None, loky_config()
+    return None, nullcontext()
+
+
+def run_calls(calls: Sequence[Call], jobs: int, backend: str) -> Iterator[tuple[int, object]]:
+    """(index, result) of each call (function, arguments) as it finishes: all here, one after
+    another, when jobs is 1; else here and on jobs - 1 loky workers, or on the Dask cluster of
+    backend_config's configuration (which the caller holds)."""
+    if jobs == 1:
+        return ((index, function(*args)) for index, (function, args) in enumerate(calls))
+    if backend == "loky":
+        return here_and_on_workers(calls, jobs)
+    return Parallel(n_jobs=-1, return_as="generator_unordered")(delayed(_indexed)(i, call) for i, call in enumerate(calls))
+
+
+def _indexed(index: int, call: Call) -> tuple[int, object]:
+    function, args = call
+    return index, function(*args)

@@ -1,7 +1,7 @@
 """The runs of the design `monte_carlo` (tolerance.campaign.monte_carlo): the screen on every
-sample in chunks on joblib workers (or Dask's), reusing the chunks a killed run finished, the
-aggregation into samples.parquet and the probability tables, then the truth runs where the
-screen's strata put them (in looks with truth_samples: auto) into truth.parquet."""
+sample in chunks, here and on loky workers (or Dask's), reusing the chunks a killed run
+finished, the aggregation into samples.parquet and the probability tables, then the truth runs
+where the screen's strata put them (in looks with truth_samples: auto) into truth.parquet."""
 
 from __future__ import annotations
 
@@ -12,13 +12,12 @@ from pathlib import Path
 import numba
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
 from tqdm import tqdm
 
 from tolerance.campaign import lockin_table as lt
 from tolerance.campaign import runner, store
 from tolerance.campaign import truth as truth_phase
-from tolerance.campaign.backends import backend_config
+from tolerance.campaign.backends import backend_config, run_calls
 from tolerance.campaign.multifidelity import effective_sample_size
 from tolerance.campaign.phases import Phases
 from tolerance.campaign.rounds import run_rounds
@@ -65,8 +64,8 @@ def run(campaign: CampaignSpec, vehicle: VehicleConfig, run_dir: Path, manifest:
                 bar = tqdm(total=campaign.samples, initial=campaign.samples - computed, unit="veh", unit_scale=True,
                            disable=not phases.show, desc=f"{campaign.name}: sampling+physics")  # fmt: skip
                 with bar:
-                    tasks = (delayed(run_chunk)(campaign, vehicle, a, b, p, flight, threads, digest) for (a, b), p in todo)
-                    for done in Parallel(n_jobs=chunk_jobs, return_as="generator_unordered")(tasks):
+                    calls = [(run_chunk, (campaign, vehicle, a, b, p, flight, threads, digest)) for (a, b), p in todo]
+                    for _, done in run_calls(calls, chunk_jobs, backend):
                         bar.update(done["vehicles"])
                         for key in totals:
                             totals[key] += done[key]
@@ -112,8 +111,8 @@ def _truth_check(campaign, vehicle, samples: pd.DataFrame, run_dir: Path, jobs: 
         workers = 1 if own_workers(truth) else max(1, min(jobs, len(pieces))) if backend == "loky" else -1
         threads = numba.config.NUMBA_NUM_THREADS if workers == 1 else 1
         columns = [{f: screened[f].to_numpy()[piece] for f in (SAMPLE_ID, *campaign.perturbed_fields)} for piece in pieces]
-        results = Parallel(n_jobs=workers)(delayed(run_truth)(truth, vehicle, c, flight, threads) for c in columns)
-        outcomes = pd.concat(results, ignore_index=True)
+        results = dict(run_calls([(run_truth, (truth, vehicle, c, flight, threads)) for c in columns], workers, backend))
+        outcomes = pd.concat([results[i] for i in range(len(columns))], ignore_index=True)
         check_finite(outcomes, screened[SAMPLE_ID].to_numpy(), f"of the {model} truth runs")
         return outcomes
 

@@ -1,6 +1,6 @@
 """Run a campaign: its checks and warm-up, then its design (tolerance.campaign.designs: plain
-Monte Carlo in chunks on joblib workers with the truth runs the screen's strata choose, or
-importance sampling), whose rows and manifest blocks the runner writes into the run directory
+Monte Carlo in chunks, here and on workers (tolerance.campaign.workers), with the truth runs
+the screen's strata choose, or importance sampling), whose rows and manifest blocks the runner writes into the run directory
 (tolerance.campaign.store); the pieces every design runs on (a chunk, a truth piece, the
 invocation's figures).
 
@@ -17,6 +17,7 @@ from __future__ import annotations
 import resource
 import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -59,10 +60,11 @@ def run_chunk(
     campaign: CampaignSpec, vehicle: VehicleConfig, start: int, stop: int, path: Path,
     flight: FlightConditions | None, threads: int, digest: str,
 ) -> dict[str, float]:  # fmt: skip
-    """Sample vehicles [start, stop), run the screen model, write the chunk file and its record;
-    a vehicle whose outcome is not finite stops the run (SpecError) with nothing written."""
-    numba.set_num_threads(threads)
-    frame, sampling_s, physics_s = screen_frame(campaign, vehicle, start, stop, flight)
+    """Sample vehicles [start, stop), run the screen model on `threads` threads, write the chunk
+    file and its record; a vehicle whose outcome is not finite stops the run (SpecError) with
+    nothing written."""
+    with numba_threads(threads):
+        frame, sampling_s, physics_s = screen_frame(campaign, vehicle, start, stop, flight)
     t = time.perf_counter()
     store.write_chunk(frame, path, start, stop, digest)
     return {"vehicles": stop - start, "sampling_s": sampling_s, "physics_s": physics_s, "writing_s": time.perf_counter() - t}
@@ -75,10 +77,23 @@ TRUTH_PIECE = 128
 
 def run_truth(model: RollModel, vehicle: VehicleConfig, columns: dict[str, np.ndarray], flight: FlightConditions | None,
               threads: int) -> pd.DataFrame:  # fmt: skip
-    """The truth's outcomes of one piece: `columns` the sample ids and perturbed fields."""
-    numba.set_num_threads(threads)
+    """The truth's outcomes of one piece on `threads` threads: `columns` the sample ids and
+    perturbed fields."""
     fields = {f: values for f, values in columns.items() if f != SAMPLE_ID}
-    return sample_outcomes(model, make_batch(vehicle, fields), flight, columns[SAMPLE_ID])
+    with numba_threads(threads):
+        return sample_outcomes(model, make_batch(vehicle, fields), flight, columns[SAMPLE_ID])
+
+
+@contextmanager
+def numba_threads(threads: int):
+    """numba's threads for this thread's calls, as they were after: a call made in the run's own
+    process (tolerance.campaign.workers) leaves it its setting."""
+    before = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 def run_campaign(
