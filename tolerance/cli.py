@@ -125,6 +125,8 @@ def cmd_run(args) -> int:
         plan = campaign.plan(out, **how)
         emit(args, plan, plan_lines(plan))
         return 0
+    import tolerance.campaign.runner  # noqa: F401 - the run's modules: their import is start-up, apart from the run's total
+
     startup_s = started_s()
     run = campaign.run(out, keep_chunks=args.keep_chunks, progress=None, **how)
     emit(args, {"run_dir": str(out), **run.manifest, "startup_s": startup_s}, printing.run_lines(run.manifest, out, startup_s))

@@ -70,6 +70,17 @@ def test_the_start_up_a_run_prints_counts_the_interpreter_and_not_a_program_befo
     assert age >= 1.5 + 0.2 and 0.2 <= started < 1.0
 
 
+def test_the_start_up_a_run_prints_counts_the_import_of_the_runs_modules(tmp_path):
+    """The run's total begins once its modules are imported (tolerance.campaign.runner, about a
+    second), so the start-up it prints must count their import, or a second is in neither."""
+    code = ("import sys; import tolerance.cli as cli; started = cli.started_s; "
+            "cli.started_s = lambda: print('runner imported:', 'tolerance.campaign.runner' in sys.modules) or started(); "
+            f"sys.exit(cli.main(['run', {str(REPO / 'configs' / 'baseline-tolerances.yaml')!r}, '--out', {str(tmp_path / 'run')!r}, "
+            "'--samples', '4096', '--set', 'models.truth=null']))")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert "runner imported: True" in out, out
+
+
 def test_run_prints_its_start_up_beside_its_total(tmp_path, capsys):
     from tolerance.cli import main
     from tolerance.specs.campaign import SEED_BLOCK

@@ -13,6 +13,9 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
 from tolerance.campaign import store, workers
 from tolerance.campaign.workers import here_and_on_workers, shutdown_workers, start_pool
 
@@ -47,6 +50,16 @@ def test_a_pool_that_cannot_start_leaves_the_run_its_own_calls(capfd):
     assert sorted(index for index, _ in got) == list(range(6))
     assert "Traceback" not in capfd.readouterr().err
     shutdown_workers()
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.lists(st.sampled_from([0.0, 0.01, 0.05]), max_size=10))
+def test_every_call_runs_once_with_its_index_whatever_the_calls_take(seconds):
+    """Calls of any number and durations, 3 at a time (one pool, reused): each result once, with
+    its call's index, however the calls finish."""
+    got = list(here_and_on_workers([(_probe, (i, t)) for i, t in enumerate(seconds)], 3))
+    assert sorted(index for index, _ in got) == list(range(len(seconds)))
+    assert all(index == i for index, (i, _, _) in got)
 
 
 def test_a_single_call_runs_here_without_a_pool():
