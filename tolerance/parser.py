@@ -71,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, config=CAMPAIGN_FILE, example=CAMPAIGN_SET)
     p.add_argument("--out", metavar="DIR", help="run directory (default runs/<campaign name>)")
     p.add_argument("--jobs", type=int, default=1,
-                   help="chunks at a time: this process and N - 1 worker processes (loky); results do not depend on it (default 1)")
+                   help="chunks at a time: this process and N - 1 workers (loky); results do not depend on it (default 1)")
     p.add_argument("--samples", type=int, help="override the campaign's samples (default: the campaign's)")
     p.add_argument("--seed", type=int, help="override the campaign's seed (default: the campaign's)")
     p.add_argument("--resume", action="store_true",
@@ -143,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a width to scale, as the campaign's dotted path, e.g. tolerances.asymmetry.cn0.std"
                    " (repeatable; default: every tolerance)")  # fmt: skip
     p.add_argument("--model", choices=models, help=campaign_model_help)
-    p.add_argument("--jobs", type=int, default=1, help="worker processes of the confirming truth runs (default 1)")
+    p.add_argument("--jobs", type=int, default=1, help="confirming truth runs at a time: this process and N - 1 workers (default 1)")
     p.add_argument("--out", metavar="DIR", help="folder for the figure and the P(s) table (default runs/<campaign name>-allocation;"
                    " the truth's confirming runs go to DIR-truth)")  # fmt: skip
 
@@ -154,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--base-samples", type=int, default=32768, metavar="N",
                    help="N of the Sobol' design, a power of two: N (tolerances + 2) model runs (default 32768)")  # fmt: skip
     p.add_argument("--model", choices=models, help=campaign_model_help)
-    p.add_argument("--jobs", type=int, default=1, help="worker processes of the confirming truth run (default 1)")
+    p.add_argument("--jobs", type=int, default=1, help="confirming truth runs at a time: this process and N - 1 workers (default 1)")
     p.add_argument("--out", metavar="DIR", help="write the figure of the indices to this folder (default: not written)")
 
     p = _command(sub, "design", "a design trade study: P(lock-in) and P(any bad outcome) over nominal design values",
@@ -171,6 +171,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--objective", default="p_bad", choices=["p_bad", "p_lockin"],
                    help="what the chosen design minimises: P(any bad outcome), p_bad, or P(lock-in), p_lockin (default p_bad)")  # fmt: skip
     p.add_argument("--refine", action="store_true", help="narrow the best grid point by a golden-section search (one variable)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes per point's run (default 1)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="each point's run's chunks at a time: this process and N - 1 workers (default 1)")
     p.add_argument("--out", metavar="DIR", help="folder of the study (default runs/<campaign name>-design)")
     return parser

@@ -35,7 +35,7 @@ def test_the_started_pool_is_the_runs_pool_with_its_imports_done():
     shutdown_workers()  # no pool of an earlier test
     start_pool(2, PROBED)
     got = list(here_and_on_workers([(_probe, (i, 0.05)) for i in range(24)], 3))
-    started = set(workers._pools[0]._processes)
+    started = set(workers._pools[0][1]._processes)
     assert sorted(index for index, _ in got) == list(range(24)) and all(index == i for index, (i, _, _) in got)
     places = {pid for _, (_, pid, _) in got}
     assert len(started) == 2 and os.getpid() in places and places - {os.getpid()} <= started

@@ -1,8 +1,8 @@
 """Run a campaign: its checks and warm-up, then its design (tolerance.campaign.designs: plain
 Monte Carlo in chunks, here and on workers (tolerance.campaign.workers), with the truth runs
-the screen's strata choose, or importance sampling), whose rows and manifest blocks the runner writes into the run directory
-(tolerance.campaign.store); the pieces every design runs on (a chunk, a truth piece, the
-invocation's figures).
+the screen's strata choose, or importance sampling), whose rows and manifest blocks the runner
+writes into the run directory (tolerance.campaign.store); the pieces every design runs on (a
+chunk, a truth piece, the invocation's figures).
 
 The runner orchestrates; it computes nothing itself. Every chunk's samples come from its
 seed blocks (tolerance.campaign.sampling), so the files do not depend on --jobs, the backend,

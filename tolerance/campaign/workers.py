@@ -31,7 +31,7 @@ POLL_S = 0.2  # how often a worker looks at its parent
 EXIT_ORPHANED = 70  # a worker's exit status when its run is gone
 IDLE_S = 300  # how long an idle worker waits for the run's next calls (joblib's default)
 _starting: list[threading.Thread] = []  # start_pool's thread, until the run's first calls
-_pools: list[ProcessPoolExecutor] = []  # the pool of the run's calls, once started (its own, not joblib's)
+_pools: list[tuple[int, ProcessPoolExecutor]] = []  # the run's pool and its size, once started (its own, not joblib's)
 
 Call = tuple[Callable, tuple]  # a function and its arguments
 
@@ -57,11 +57,11 @@ def _pool(workers: int) -> ProcessPoolExecutor:
     """The pool of `workers` workers that end with the run: the one started before, if it has as
     many and works, else a new one. A loky pool of the tool's own, apart from joblib's reusable
     one, which a model's own workers use (JSBSim's processes)."""
-    if _pools and _pools[0]._max_workers == workers and not (_pools[0]._flags.broken or _pools[0]._flags.shutdown):
-        return _pools[0]
-    shutdown_workers()
-    _pools.append(ProcessPoolExecutor(max_workers=workers, timeout=IDLE_S, initializer=end_with_parent))
-    return _pools[0]
+    if _pools and _pools[0][0] == workers and not _pools[0][1]._flags.broken:  # broken: a worker was killed
+        return _pools[0][1]
+    _stop_pools()
+    _pools.append((workers, ProcessPoolExecutor(max_workers=workers, timeout=IDLE_S, initializer=end_with_parent)))
+    return _pools[0][1]
 
 
 def start_pool(workers: int, module: str) -> None:
@@ -149,14 +149,21 @@ def here_and_on_workers(calls: Sequence[Call], jobs: int) -> Iterator[tuple[int,
             yield result(finished.get())
     except BaseException:
         left.stop()
-        shutdown_workers()
+        _stop_pools()
         raise
 
 
-def shutdown_workers() -> None:
-    """Kill the workers of the run's pool and of joblib's (a model's own workers), if any."""
+def _stop_pools() -> None:
     while _pools:
-        _pools.pop().shutdown(wait=False, kill_workers=True)
+        _pools.pop()[1].shutdown(wait=False, kill_workers=True)
+
+
+def shutdown_workers() -> None:
+    """Kill the workers of the run's pool (once start_pool's start is over) and of joblib's (a
+    model's own workers), if any."""
+    while _starting:
+        _starting.pop().join()
+    _stop_pools()
     from joblib.externals.loky import reusable_executor
 
     executor = getattr(reusable_executor, "_executor", None)
