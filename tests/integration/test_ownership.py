@@ -58,6 +58,7 @@ def test_the_sweep_and_the_chunks_removal_touch_only_the_tools_names(tmp_path):
     assert [p.exists() for p in ours + theirs] == [False, False, True, True, True]
     (run_dir / "chunks" / "00000.arrow").write_text("chunk")
     (run_dir / "chunks" / "00000.json").write_text("{}")
+    (run_dir / "chunks" / "00001.parquet").write_text("a chunk of the versions before the Arrow ones")
     with pytest.raises(OSError):  # chunks/ keeps the user's file, so it stays
         store.remove_chunks(run_dir)
     assert tree(run_dir / "chunks") == [".mine.5.tmp"]

@@ -18,6 +18,7 @@ from hypothesis import strategies as st
 
 from tolerance.campaign import store, workers
 from tolerance.campaign.workers import here_and_on_workers, shutdown_workers, start_pool
+from tolerance.specs.loading import SpecError
 
 PROBED = "tolerance.campaign.tables"  # a module this file does not import: in a worker only if start_pool imported it
 
@@ -29,6 +30,10 @@ def _probe(i: int, seconds: float = 0.0) -> tuple[int, int, bool]:
 
 def _fail(i: int) -> None:
     raise ValueError(f"call {i} failed")
+
+
+def _refuse(i: int) -> None:
+    raise SpecError(f"call {i}: 3 of its vehicles have outcomes that are not finite")
 
 
 def test_the_started_pool_is_the_runs_pool_with_its_imports_done():
@@ -50,6 +55,14 @@ def test_a_pool_that_cannot_start_leaves_the_run_its_own_calls(capfd):
     assert sorted(index for index, _ in got) == list(range(6))
     assert "Traceback" not in capfd.readouterr().err
     shutdown_workers()
+
+
+def test_a_workers_spec_error_comes_back_as_one_the_cli_says():
+    """A chunk's refusal on a worker (its outcomes not finite) is a SpecError here, its message
+    whole: the CLI says it as one paragraph, exit 2, like this process's own."""
+    shutdown_workers()
+    with pytest.raises(SpecError, match=r"^call 0: 3 of its vehicles have outcomes that are not finite$"):
+        list(here_and_on_workers([(_refuse, (0,)), (_probe, (1, 0.3))], 2))
 
 
 @settings(max_examples=12, deadline=None)

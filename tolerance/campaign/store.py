@@ -113,7 +113,9 @@ def atomic_write(path: Path, write) -> None:
 
 TEMPORARY = re.compile(r"\.(?P<name>.+)\.\d+\.tmp")  # atomic_write's temporary files: .NAME.PID.tmp
 RUN_FILES = (MANIFEST, SAMPLES, LOCKIN, TRUTH, PROPOSAL)  # what a run writes into its directory
-CHUNK_FILE = re.compile(r"\d{5}\.(arrow|json)")  # what it writes into chunks/ (chunk_path, record_path)
+# What it writes into chunks/ (chunk_path, record_path), and the parquet checkpoints of its versions
+# before the Arrow ones (a --resume recomputes such a chunk, and the folder's removal takes it).
+CHUNK_FILE = re.compile(r"\d{5}\.(arrow|json|parquet)")
 
 
 def is_temporary(path: Path) -> bool:
