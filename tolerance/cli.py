@@ -289,13 +289,20 @@ def _fail(args: argparse.Namespace, message: str) -> int:
 
 
 def _explain(exc: Exception, resume_hint: str | None) -> str:
-    """One paragraph for an expected failure (disk, memory, a lost Dask cluster), or for a bug."""
+    """One paragraph for an expected failure (disk, memory, a worker killed, a lost Dask cluster),
+    or for a bug."""
+    from concurrent.futures import BrokenExecutor
+
     then = f"; then finish the run with: {resume_hint}" if resume_hint else ""
     where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
     if isinstance(exc, OSError) and exc.errno == errno.ENOSPC:
         return f"the disk is full{where}: free some space (or choose another --out){then}"
     if isinstance(exc, MemoryError):
         return f"out of memory ({exc or 'an allocation failed'}): use fewer --jobs, a smaller chunk_size or fewer samples{then}"
+    if isinstance(exc, BrokenExecutor):  # loky's TerminatedWorkerError: a worker killed by a signal (the OOM killer's)
+        codes = re.search(r"exit codes of the workers are (\{[^}]*\})", str(exc))
+        return (f"a worker process was killed before its work was done{f' (exit codes {codes[1]})' if codes else ''}: the system "
+                f"kills a process that runs out of memory, so use fewer --jobs or a smaller chunk_size{then}")  # fmt: skip
     if type(exc).__module__.split(".")[0] == "distributed" or (isinstance(exc, TimeoutError) and "distributed" in sys.modules):
         return (f"the Dask cluster failed ({type(exc).__name__}: {' '.join(str(exc).split())}): check that the scheduler is up and has "
                 f"workers (`dask worker ADDRESS`){then}")  # fmt: skip

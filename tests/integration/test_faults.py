@@ -15,6 +15,7 @@ import pandas as pd
 import psutil
 import pyarrow.feather as feather
 import pytest
+from joblib.externals.loky.process_executor import TerminatedWorkerError
 
 from tolerance.campaign import backends, store
 from tolerance.cli import main
@@ -261,10 +262,13 @@ def _main_err(argv):
     [
         (OSError(errno.ENOSPC, "No space left on device", "chunks/00001.arrow"), 2, ["disk is full", "--resume"]),
         (MemoryError(), 2, ["out of memory", "--resume"]),
+        (TerminatedWorkerError("A worker process managed by the executor was unexpectedly terminated.\n\nThe exit codes of "
+                               "the workers are {SIGKILL(-9)}"), 2, ["worker process was killed", "{SIGKILL(-9)}",
+                                                                       "fewer --jobs", "--resume"]),
         (KeyboardInterrupt(), 130, ["interrupted", "--resume"]),
         (ZeroDivisionError("division by zero"), 2, ["internal error", "ZeroDivisionError", "a bug"]),
     ],
-    ids=["disk-full", "memory", "ctrl-c", "bug"],
+    ids=["disk-full", "memory", "worker-killed", "ctrl-c", "bug"],
 )
 def test_failures_mid_run_are_one_paragraph(finished_run, tmp_path, monkeypatch, exc, code, words):
     path, _ = finished_run
