@@ -32,6 +32,16 @@ def _fail(i: int) -> None:
     raise ValueError(f"call {i} failed")
 
 
+def _mark(i: int, folder: str) -> None:
+    """A call that writes when it started and ended (time.time, the same clock in every process)."""
+    start = time.time()
+    time.sleep(0.1)
+    with open(os.path.join(folder, f"{i}.start"), "w") as f:
+        f.write(f"start {start}")
+    with open(os.path.join(folder, f"{i}.end"), "w") as f:
+        f.write(f"end {time.time()}")
+
+
 def _refuse(i: int) -> None:
     raise SpecError(f"call {i}: 3 of its vehicles have outcomes that are not finite")
 
@@ -45,6 +55,22 @@ def test_the_started_pool_is_the_runs_pool_with_its_imports_done():
     places = {pid for _, (_, pid, _) in got}
     assert len(started) == 2 and os.getpid() in places and places - {os.getpid()} <= started
     assert all(imported for _, (_, pid, imported) in got if pid != os.getpid())
+    shutdown_workers()
+
+
+def test_fewer_calls_at_a_time_reuse_the_pool_and_no_more_run_at_once(tmp_path):
+    """The truth's few pieces after the chunks (jobs 2 of a pool of 3 workers): the same pool, and
+    never more than `jobs` calls at a time (each call marks its start and end in a file)."""
+    shutdown_workers()
+    start_pool(3, PROBED)
+    list(here_and_on_workers([(_probe, (i,)) for i in range(4)], 4))
+    pool = workers._pools[0][1]
+    got = list(here_and_on_workers([(_mark, (i, str(tmp_path))) for i in range(8)], 2))
+    assert workers._pools[0][1] is pool and sorted(index for index, _ in got) == list(range(8))
+    events = sorted(float(t) * (1 if kind == "start" else -1) for name in os.listdir(tmp_path)
+                    for kind, t in [(tmp_path / name).read_text().split()])  # fmt: skip
+    running = max(np.cumsum([1 if t > 0 else -1 for t in sorted(events, key=abs)]))
+    assert running <= 2
     shutdown_workers()
 
 

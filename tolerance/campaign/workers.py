@@ -54,10 +54,11 @@ def end_with_parent() -> None:
 
 
 def _pool(workers: int) -> ProcessPoolExecutor:
-    """The pool of `workers` workers that end with the run: the one started before, if it has as
-    many and works, else a new one. A loky pool of the tool's own, apart from joblib's reusable
-    one, which a model's own workers use (JSBSim's processes)."""
-    if _pools and _pools[0][0] == workers and not _pools[0][1]._flags.broken:  # broken: a worker was killed
+    """A pool of at least `workers` workers that end with the run: the one started before, if it
+    has as many and works (here_and_on_workers gives it no more calls at a time than it asks
+    for), else a new one. A loky pool of the tool's own, apart from joblib's reusable one, which
+    a model's own workers use (JSBSim's processes)."""
+    if _pools and _pools[0][0] >= workers and not _pools[0][1]._flags.broken:  # broken: a worker was killed
         return _pools[0][1]
     _stop_pools()
     _pools.append((workers, ProcessPoolExecutor(max_workers=workers, timeout=IDLE_S, initializer=end_with_parent)))
