@@ -1,8 +1,8 @@
-from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 
+from tolerance.campaign.runner import numba_threads  # noqa: F401 - the tests' way to set numba's threads
 from tolerance.specs import VehicleConfig, load
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"
@@ -15,14 +15,3 @@ def reference() -> VehicleConfig:
     return load(VehicleConfig, REFERENCE, ["asymmetry.cn0=0", "asymmetry.cm0=0"])
 
 
-@contextmanager
-def numba_threads(n: int):
-    """numba's kernels on n threads inside the block, on as many as before after it."""
-    import numba
-
-    before = numba.get_num_threads()
-    numba.set_num_threads(n)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(before)

@@ -86,8 +86,9 @@ def run_truth(model: RollModel, vehicle: VehicleConfig, columns: dict[str, np.nd
 
 @contextmanager
 def numba_threads(threads: int):
-    """numba's threads for this thread's calls, as they were after: a call made in the run's own
-    process (tolerance.campaign.workers) leaves it its setting."""
+    """numba's kernels on `threads` threads inside the block (this thread's setting), on as many
+    as before after it: a call made in the run's own process (tolerance.campaign.workers) leaves
+    it its setting."""
     before = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
